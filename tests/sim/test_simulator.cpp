@@ -9,6 +9,7 @@
 
 #include "gust/control/pid.hpp"
 #include "gust/sim/scenarios.hpp"
+#include "gust/sim/attitude_controller.hpp"
 #include "gust/sim/simulator.hpp"
 
 using Sim = gust::sim::Simulator<4>;
@@ -107,4 +108,43 @@ TEST_CASE("closed-loop hover under the simulated attitude controller stays withi
   INFO("max deviation " << worst * 100 << " cm");
   REQUIRE(worst < 0.01);
   REQUIRE(result.controller_errors == 0);
+}
+
+TEST_CASE("attitude controller tracks a roll step without overshoot", "[sim]") {
+  Sim::Params p;
+  p.ground_contact = false;
+  Sim sim(p);
+  sim.reset(at(0, 0, 10), 1);
+  gust::sim::AttitudeController<4> att(p.vehicle, gust::sim::AttitudeControllerParams{});
+  gust::AttitudeThrustSetpoint<double> sp;
+  sp.thrust = p.vehicle.weight();
+  const double ref = 10 * M_PI / 180;
+  double t63 = -1, t90 = -1, peak = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k * 1e-3;
+    sp.q_W_B = t >= 0.5 ? gust::quaternion_from_euler(Eigen::Vector3d(ref, 0, 0)) : Eigen::Quaterniond::Identity();
+    if (k % 2 == 0) {
+      Sim::Commands u;
+      REQUIRE(gust::is_ok(att.update(sim.truth().state.q_W_B, sim.truth().state.omega_B, sp, sim.truth().voltage, &u)));
+      sim.set_commands(u);
+    }
+    sim.step();
+    const double r = gust::euler_from_quaternion(sim.truth().state.q_W_B)(0) / ref;
+    peak = std::max(peak, r);
+    if (t >= 0.5 && t63 < 0 && r >= 0.632) t63 = t - 0.5;
+    if (t >= 0.5 && t90 < 0 && r >= 0.9) t90 = t - 0.5;
+  }
+  INFO("t63 " << t63 << " s, t90 " << t90 << " s, peak " << peak);
+  REQUIRE(t63 > 0.10);
+  REQUIRE(t63 < 0.25);
+  REQUIRE(t90 < 0.35);
+  REQUIRE(peak < 1.02);
+  const double final_roll = gust::euler_from_quaternion(sim.truth().state.q_W_B)(0);
+  REQUIRE(final_roll == Approx(ref).epsilon(0.01));
+  // A NaN setpoint is rejected and the last commands are held.
+  sp.thrust = std::numeric_limits<double>::quiet_NaN();
+  Sim::Commands u;
+  REQUIRE(att.update(sim.truth().state.q_W_B, sim.truth().state.omega_B, sp, sim.truth().voltage, &u) ==
+          gust::Status::kNanInput);
+  REQUIRE(gust::all_finite(u));
 }
