@@ -232,7 +232,7 @@ TEST_CASE("PID disturbance feed-forward cancels a known constant force exactly",
     Pid::Config ci = c;
     ci.ki = V(2, 2, 2);
     Pid pid(ci);
-    const V e = run(pid, false, 120.0);
+    const V e = run(pid, false, 240.0);  // the slowest integrator pole is k_i/k_p,z = 1/12 s⁻¹
     CHECK(e.norm() < 1e-6);
     CHECK((pid.integral() + (F / pid.mass()).cwiseQuotient(ci.ki)).norm() < 1e-6);
   }
@@ -283,15 +283,18 @@ TEST_CASE("PID + guidance follow a path under a side force and hold the end", "[
 
 TEST_CASE("PID default tuning: 1 m steps are overdamped behind a lagged attitude loop",
           "[control][pid][closed_loop]") {
-  // Point mass whose specific force follows the setpoint's through a first-order lag of 0.1 s,
-  // a stand-in for the attitude controller + motors. The step target is a one-waypoint path.
+  // Point mass whose specific force follows the setpoint's through a first-order lag, a stand-in
+  // for what lies between the setpoint and the acceleration: horizontally the attitude
+  // controller + motors (≈ 0.15 s, what the simulator's attitude loop measures), vertically the
+  // motors alone (30 ms, the simulator's rotor time constant). The step target is a one-waypoint
+  // path. tests/sim/test_closed_loop_pid.cpp checks the same tuning on the full simulator.
   for (int axis : {0, 2}) {
     gust::PathGuidance<double, 4> guidance;
     V target(0, 0, 1);
     target(axis) += 1.0;
     REQUIRE(guidance.set_path({target}) == gust::Status::kOk);
     Pid pid;
-    const double m = pid.mass(), tau = 0.1, dt = 0.01;
+    const double m = pid.mass(), tau = axis == 2 ? 0.03 : 0.15, dt = 0.01;
     V p(0, 0, 1), v = V::Zero(), f = V(0, 0, gust::kGravity);
     double peak = 0.0, t10 = -1, t90 = -1;
     for (int k = 0; k < 1000; ++k) {

@@ -107,7 +107,7 @@ class PathGuidance final : public ReferenceSource<Scalar> {
     Scalar corner_radius = Scalar(0);              ///< 0: polyline; > 0: round corners [m]
     Scalar max_corner_speed_jump = Scalar(0.2);    ///< |Δv_ref| allowed at a sharp corner [m/s]
     Scalar min_speed = Scalar(0.05);               ///< floor of corner/arc speeds (never stall) [m/s]
-    Scalar arrival_gain = Scalar(1.5);             ///< k_arr of the tail v = k_arr d [1/s] (= k_p/k_d of the default PID)
+    Scalar arrival_gain = Scalar(1.5);             ///< k_arr of the tail v = k_arr d [1/s] (≈ k_p/k_d = 1.6 of the default PID horizontally)
     Scalar arrival_distance = Scalar(0.01);        ///< latch into holding below this d [m]
     Scalar search_window = Scalar(1.0);            ///< progress search window ahead of s [m]
     Scalar yaw = Scalar(0);                        ///< yaw reference [rad]

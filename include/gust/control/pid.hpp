@@ -44,8 +44,8 @@ class PidPositionController final : public PositionController<Scalar> {
   /// 1.5 m/s approach-speed cap on the P term. 1 m steps: x rises (10–90 %) in 1.14 s with 0.7 %
   /// overshoot, z in 0.73 s with 0.3 % (docs/control.md gives the command that measures this).
   struct Config {
-    Vec3<Scalar> kp = Vec3<Scalar>(Scalar(9.0), Scalar(9.0), Scalar(14.0));    ///< [1/s²]
-    Vec3<Scalar> kd = Vec3<Scalar>(Scalar(6.0), Scalar(6.0), Scalar(6.5));     ///< [1/s]
+    Vec3<Scalar> kp = Vec3<Scalar>(Scalar(8.0), Scalar(8.0), Scalar(24.0));    ///< [1/s²]
+    Vec3<Scalar> kd = Vec3<Scalar>(Scalar(5.0), Scalar(5.0), Scalar(8.0));     ///< [1/s]
     Vec3<Scalar> ki = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(2.0));     ///< [1/s³]
     /// Max |k_i ∫e| per axis [m/s²] (≈ 0.2 g sideways, 0.3 g vertically).
     Vec3<Scalar> integral_limit = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(3.0));
@@ -54,7 +54,7 @@ class PidPositionController final : public PositionController<Scalar> {
     /// − v) asks for an approach speed of at most max_approach_speed_i (PX4's cascaded position →
     /// velocity form behaves the same). Small errors see eq. (1) unchanged; large steps stay in
     /// the linear range instead of riding the tilt limit, which is what makes them overdamped.
-    Vec3<Scalar> max_approach_speed = Vec3<Scalar>::Constant(Scalar(1.5));  ///< [m/s]
+    Vec3<Scalar> max_approach_speed = Vec3<Scalar>(Scalar(1.5), Scalar(1.5), Scalar(2.5));  ///< [m/s]
     /// Conditional integration by error magnitude ("integral separation"): an axis integrates
     /// only while |e_p,i| ≤ band_i [m]. Large set-point changes then do not charge the
     /// integrator, so a stronger k_i no longer costs step-response overshoot.

@@ -30,6 +30,12 @@ inline constexpr double kRotorClearance = 0.08;    ///< rotor plane above the ta
 inline constexpr double kGroundEffectSpeed = 0.3;  ///< [m/s] (paper)
 inline constexpr double kLandingStart = 2.5;       ///< [m]
 inline constexpr double kLandingSpeed = 0.4;       ///< descent speed [m/s]
+/// The landing path ends this far below the landed CoM height, so its reference descends at the
+/// constant landing speed until touchdown, like an autopilot's land mode (PX4 MPC_LAND_SPEED)
+/// until its land detector trips. Ending at the landed height instead would put the guidance's
+/// arrival slow-down just above the floor, where the floor's ground effect can stall an
+/// uncompensated vehicle a few millimetres up.
+inline constexpr double kLandingUndershoot = 1.0;  ///< [m]
 inline constexpr double kJetHeight = 1.25;         ///< fan axis height [m]
 inline constexpr double kFanDistance = 1.5;        ///< fan outlet upstream of the landing spot [m]
 }  // namespace scenario_geometry
@@ -102,7 +108,7 @@ inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorPar
   s.description = "vertical landing at 0.4 m/s from 2.5 m through a fan jet (axis at 1.25 m, radius 0.4 m)";
   s.sensor = sensor;
   const double z_land = s.sim.ground_height + s.sim.gear_height;
-  const Eigen::Vector3d start(0.0, 0.0, g::kLandingStart), end(0.0, 0.0, z_land);
+  const Eigen::Vector3d start(0.0, 0.0, g::kLandingStart), end(0.0, 0.0, z_land - g::kLandingUndershoot);
   s.initial = detail::hover_at(start);
   s.duration_s = 2.0 + (g::kLandingStart - z_land) / g::kLandingSpeed + 4.0;
   s.add_disturbances = [wind_speed](Simulator<4>& sim) {
