@@ -1,4 +1,4 @@
-// Vehicles shared by the mixer tests (test_mixer.cpp, test_mixer_variants.cpp).
+// Vehicles and the nonlinear rotor map shared by the model tests (mixer, mixer variants, calibration).
 #pragma once
 
 #include <algorithm>

@@ -15,6 +15,7 @@
 #include <Eigen/Dense>
 
 #include "gust/model/rotor_calibration.hpp"
+#include "mixer_fixtures.hpp"
 #include "gust/model/thrust_stand_csv.hpp"
 
 template gust::RotorFit<float> gust::fit_rotor_map<float>(const std::vector<gust::RotorSample>&,
@@ -22,16 +23,8 @@ template gust::RotorFit<float> gust::fit_rotor_map<float>(const std::vector<gust
 
 namespace {
 
-gust::RotorMap<double> truth_map() {
-  gust::RotorMap<double> m;
-  m.a << 0.02, 0.4, 2.2;
-  m.b << -0.001, 0.03, 0.25;
-  m.c << 0.0002, 0.004, 0.05;
-  m.d << 0.00001, 0.0004, 0.002;
-  m.voltage_min = 10.5;
-  m.voltage_max = 12.6;
-  return m;
-}
+// The calibration recovers the same map the mixer tests use (torque not ∝ thrust).
+gust::RotorMap<double> truth_map() { return nonlinear_map(); }
 
 Eigen::Matrix<double, 6, 1> thrust_theta(const gust::RotorMap<double>& m) {
   Eigen::Matrix<double, 6, 1> t;
