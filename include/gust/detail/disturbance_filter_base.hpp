@@ -1,0 +1,119 @@
+// Implementation detail of gust::DisturbanceEkf and gust::DisturbanceUkf (not a public API):
+// the part of the two paper filters that does not depend on the attitude representation —
+// prediction, per-group measurement updates with the gate-recovery counter, the covariance
+// blocks of the disturbance, and the WrenchEstimate handed to controllers.
+#pragma once
+
+#include <array>
+
+#include "gust/core/status.hpp"
+#include "gust/core/types.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/estimation/disturbance_model.hpp"
+#include "gust/estimation/filter_model.hpp"
+#include "gust/model/wrench_estimate.hpp"
+
+namespace gust {
+namespace detail {
+
+/// FilterT is Ekf<…> or Ukf<…> of a disturbance model; ForceStored / TorqueStored are the
+/// stored offsets of f_ext and η_ext (the tangent offsets are dist_idx's).
+template <class FilterT, int ForceStored, int TorqueStored>
+class DisturbanceFilterBase {
+ public:
+  using Filter = FilterT;
+  using Model = typename Filter::ModelType;
+  using Scalar = typename Filter::Scalar;
+  using State = typename Filter::State;
+  using Covariance = typename Filter::Covariance;
+  using Input = DisturbanceInput<Scalar>;
+  using Config = DisturbanceFilterConfig<Scalar>;
+  using Measurement = VehicleMeasurement<Scalar>;
+
+  const Config& config() const noexcept { return cfg_; }
+  bool initialized() const noexcept { return filter_.initialized(); }
+  void reset() noexcept {
+    filter_.reset();
+    gated_.fill(0);
+    info_.fill(UpdateInfo<Scalar>{});
+  }
+
+  /// Starts from an explicit state and covariance (symmetrised; must be PD).
+  Status initialize(const State& x0, const Covariance& P0) noexcept {
+    gated_.fill(0);
+    return filter_.initialize(x0, P0);
+  }
+
+  /// Prediction over dt with u = [T̂, η̂_prop] (held constant over the step).
+  Status predict(const Input& u, Scalar dt) noexcept { return filter_.predict(u, dt); }
+  Status predict(Scalar thrust, const Vec3<Scalar>& eta_prop_B, Scalar dt) noexcept {
+    return filter_.predict(make_disturbance_input(thrust, eta_prop_B), dt);
+  }
+
+  const State& state() const noexcept { return filter_.state(); }
+  const Covariance& covariance() const noexcept { return filter_.covariance(); }
+  Vec3<Scalar> force() const { return filter_.state().template segment<3>(ForceStored); }
+  Vec3<Scalar> torque() const { return filter_.state().template segment<3>(TorqueStored); }
+
+  /// f̂_ext (world) and η̂_ext (body) with their covariance blocks; valid once initialised.
+  WrenchEstimate<Scalar> wrench_estimate() const {
+    WrenchEstimate<Scalar> w;
+    w.force_W = force();
+    w.torque_B = torque();
+    w.force_cov = blk(filter_.covariance(), dist_idx::force, dist_idx::force);
+    w.torque_cov = blk(filter_.covariance(), dist_idx::torque, dist_idx::torque);
+    w.valid = filter_.initialized();
+    return w;
+  }
+
+  /// What the last update did to group g (dist_meas::kPosition … kRate).
+  const UpdateInfo<Scalar>& group_info(int g) const noexcept { return info_[static_cast<std::size_t>(g)]; }
+
+  const Filter& filter() const noexcept { return filter_; }
+  Filter& filter() noexcept { return filter_; }
+
+ protected:
+  DisturbanceFilterBase(const Config& cfg, const Model& model, const typename Filter::Config& fcfg)
+      : cfg_(validated(cfg)), filter_(model, fcfg) {}
+
+  template <class MeasModel>
+  static MeasModel make_group(const Vec3<Scalar>& sigma, Scalar gate) {
+    MeasModel m;
+    m.variance = sigma.cwiseProduct(sigma);
+    m.gate = gate;
+    return m;
+  }
+
+  /// One group's update, with recovery: after cfg.gate_reset_count consecutive gated updates
+  /// the group's states are re-initialised from the measurement (reported as kFallback).
+  template <class Z, class Zv>
+  Status update_group(int g, const Z& model, const Zv& zg, MeasurementMask bits) noexcept {
+    auto& info = info_[static_cast<std::size_t>(g)];
+    if (bits == 0u) {
+      info = UpdateInfo<Scalar>{};
+      return Status::kOk;
+    }
+    Status s = filter_.update(model, zg, bits);
+    info = filter_.last_update();
+    int& count = gated_[static_cast<std::size_t>(g)];
+    if (s == Status::kGated) {
+      if (cfg_.gate_reset_count > 0 && ++count >= cfg_.gate_reset_count) {
+        count = 0;
+        const Status r = filter_.reset_to_measurement(model, zg, bits);
+        s = r == Status::kOk ? Status::kFallback : r;
+        info.status = s;
+      }
+    } else if (s == Status::kOk) {
+      count = 0;
+    }
+    return s;
+  }
+
+  Config cfg_;
+  Filter filter_;
+  std::array<int, dist_meas::kGroups> gated_{};
+  std::array<UpdateInfo<Scalar>, dist_meas::kGroups> info_{};
+};
+
+}  // namespace detail
+}  // namespace gust

@@ -1,0 +1,299 @@
+// Generic extended Kalman filter Ekf<Model> (Simon 2006, ch. 13; the paper's §III-A uses the
+// standard EKF equations) with compile-time dimensions and fixed-size storage. The model
+// concept is described in gust/estimation/filter_model.hpp; optional parts are detected at
+// compile time:
+//   - analytic transition Jacobian, or central differences (gust/numerics/numerical_jacobian.hpp);
+//   - predict_covariance() hook, so a model can compute F P Fᵀ + Q by blocks;
+//   - boxplus/boxminus, so the EKF runs as an error-state filter on a manifold;
+//   - selection measurements with diagonal R: sequential scalar updates (no inverse);
+//     other measurements: dense Joseph-form update with one M×M Cholesky solve.
+// Hot path: no heap allocation, no exceptions, every call returns a gust::Status; bad input
+// (NaN/Inf, dt outside (0, max_dt], a model's domain check) leaves state and covariance as
+// they were.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "gust/core/status.hpp"
+#include "gust/core/types.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/filter_model.hpp"
+#include "gust/numerics/numerical_jacobian.hpp"
+
+namespace gust {
+
+template <class Model>
+class Ekf {
+ public:
+  using ModelType = Model;
+  using Traits = ModelTraits<Model>;
+  using Scalar = typename Traits::Scalar;
+  static constexpr int kStateDim = Traits::kStateDim;
+  static constexpr int kTangentDim = Traits::kTangentDim;
+  static constexpr int kInputDim = Traits::kInputDim;
+  using State = typename Traits::State;
+  using Input = typename Traits::Input;
+  using Tangent = typename Traits::Tangent;
+  using Covariance = typename Traits::Covariance;
+  using Config = FilterConfig<Scalar, kTangentDim>;
+
+  explicit Ekf(const Model& model = Model(), const Config& config = Config())
+      : model_(model), config_(validated(config)) {
+    reset();
+  }
+
+  /// Sets the state and covariance (symmetrised; must be finite and positive definite).
+  Status initialize(const State& x0, const Covariance& P0) noexcept {
+    if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
+    Covariance P = P0;
+    detail::symmetrize_in_place(P);
+    if (!detail::positive_definite(P)) return Status::kNotPositiveDefinite;
+    x_ = x0;
+    P_[cur_] = P;
+    lower_only_ = false;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    initialized_ = true;
+    return Status::kOk;
+  }
+
+  /// Back to the uninitialised state (predict/update return kNotInitialized until initialize()).
+  void reset() noexcept {
+    x_.setZero();
+    P_[0].setIdentity();
+    P_[1].setIdentity();
+    cur_ = 0;
+    lower_only_ = false;
+    initialized_ = false;
+    last_ = UpdateInfo<Scalar>{};
+  }
+
+  bool initialized() const noexcept { return initialized_; }
+
+  /// x ← f(x, u, dt), P ← F P Fᵀ + Q, variance caps, health check.
+  Status predict(const Input& u, Scalar dt) noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
+    if (!u.allFinite()) return Status::kNanInput;
+    if constexpr (Traits::kHasInputCheck) {
+      const Status s = model_.check_input(u);
+      if (s != Status::kOk) return s;
+    }
+    const State x_new = model_.transition(x_, u, dt);
+    if (!x_new.allFinite()) return Status::kNanDetected;
+    make_full();
+    const Covariance& P = P_[cur_];
+    Covariance& Pn = P_[1 - cur_];  // only its lower triangle is used from here on
+    if constexpr (Traits::kHasPredictCovariance) {
+      model_.predict_covariance(x_, u, dt, P, Pn);
+    } else {
+      Covariance F;
+      transition_jacobian(x_, u, dt, F);
+      Covariance FP;
+      FP.noalias() = F * P;
+      Pn.noalias() = FP * F.transpose();
+      add_process_noise(x_, u, dt, Pn);
+      detail::symmetrize_in_place(Pn);
+    }
+    detail::apply_cap(Pn, config_.variance_cap);
+    Status st = Status::kOk;
+    const bool healthy = config_.pd_check == PdCheck::kNever ? detail::diagonal_healthy(Pn)
+                                                             : detail::positive_definite(Pn);
+    if (!healthy) {
+      if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
+      detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
+      st = Status::kNotPositiveDefinite;
+    }
+    x_ = x_new;
+    cur_ = 1 - cur_;
+    lower_only_ = true;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    return st;
+  }
+
+  /// Measurement update with model `meas` and measurement z; components whose mask bit is
+  /// clear are ignored. Returns kGated (nothing changed) when the NIS exceeds the model's gate.
+  template <class Z>
+  Status update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    last_ = UpdateInfo<Scalar>{};
+    last_.status = update_impl(meas, z, detail::clip_mask<MT::kDim>(mask));
+    return last_.status;
+  }
+
+  /// Re-initialises the states a selection measurement observes from it (see
+  /// detail::selection_reset): for recovery after a long run of gated updates.
+  template <class Z>
+  Status reset_to_measurement(const Z& meas,
+                              const typename MeasurementTraits<Z, Model>::Measurement& z,
+                              MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
+    if (!initialized_) return Status::kNotInitialized;
+    mask = detail::clip_mask<MT::kDim>(mask);
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu = meas.innovation(x_, z);
+    int dof = 0;
+    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
+    make_full();
+    return detail::selection_reset(model_, x_, P_[cur_], meas, nu, mask);
+  }
+
+  /// The Jacobian F = ∂f/∂x the prediction uses (analytic when the model has one).
+  void transition_jacobian(const State& x, const Input& u, Scalar dt, Covariance& F) const {
+    if constexpr (Traits::kHasTransitionJacobian) {
+      model_.transition_jacobian(x, u, dt, F);
+    } else if constexpr (Traits::kHasManifold) {
+      F = numerical_jacobian_manifold<kTangentDim, kTangentDim, Scalar>(
+          [&](const State& s) { return model_.transition(s, u, dt); }, x,
+          [&](const State& s, const Tangent& d) { return model_.boxplus(s, d); },
+          [&](const State& a, const State& b) { return model_.boxminus(a, b); });
+    } else {
+      F = numerical_jacobian([&](const State& s) { return model_.transition(s, u, dt); }, x);
+    }
+  }
+
+  const State& state() const noexcept { return x_; }
+  /// The covariance (exactly symmetric).
+  const Covariance& covariance() const noexcept {
+    make_full();
+    return P_[cur_];
+  }
+  const Model& model() const noexcept { return model_; }
+  /// Mutable access, e.g. to retune process noise at run time.
+  Model& model() noexcept { return model_; }
+  const Config& config() const noexcept { return config_; }
+  const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
+
+ private:
+  void make_full() const noexcept {
+    if (lower_only_) {
+      detail::mirror_lower(P_[cur_]);
+      lower_only_ = false;
+    }
+  }
+
+  void add_process_noise(const State& x, const Input& u, Scalar dt, Covariance& P) const {
+    if constexpr (Traits::kHasDiagonalProcessNoise) {
+      P.diagonal() += model_.process_noise_diagonal(x, u, dt);
+    } else {
+      Covariance Q;
+      model_.process_noise(x, u, dt, Q);
+      P += Q;
+    }
+  }
+
+  template <class Z>
+  Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                     MeasurementMask mask) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    if (!initialized_) return Status::kNotInitialized;
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu = meas.innovation(x_, z);
+    int dof = 0;
+    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
+    last_.dof = dof;
+    if (dof == 0) return Status::kOk;
+    if constexpr (MT::kIsSelection) {
+      lower_only_ = true;
+      return detail::selection_update(model_, config_, x_, P_[cur_], meas, nu, mask, last_);
+    } else {
+      return dense_update(meas, z, nu, mask);
+    }
+  }
+
+  // Joseph form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ with K = P Hᵀ S⁻¹ from a Cholesky solve.
+  template <class Z>
+  Status dense_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                      typename MeasurementTraits<Z, Model>::Innovation nu, MeasurementMask mask) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    constexpr int M = MT::kDim;
+    typename MT::MeasurementJacobian H;
+    if constexpr (MT::kHasJacobian) {
+      meas.jacobian(x_, H);
+    } else {
+      // H = ∂h(x ⊞ δ)/∂δ = −∂ν(x ⊞ δ, z)/∂δ; differences of innovations, so a wrapping
+      // innovation (angles) is differenced where it is continuous.
+      H = -numerical_jacobian(
+          [&](const Tangent& d) { return meas.innovation(Traits::plus(model_, x_, d), z); },
+          Tangent::Zero().eval());
+    }
+    make_full();
+    typename MT::NoiseCovariance R = MT::noise_covariance(meas);
+    for (int i = 0; i < M; ++i) {
+      if (mask_has(mask, i)) continue;
+      H.row(i).setZero();
+      nu(i) = Scalar(0);
+      R.row(i).setZero();
+      R.col(i).setZero();
+    }
+    if (!R.allFinite() || !H.allFinite()) return Status::kInvalidArgument;
+    const Covariance& P = P_[cur_];
+    Mat<Scalar, kTangentDim, M> PHt;
+    PHt.noalias() = P * H.transpose();
+    Mat<Scalar, M, M> S;
+    S.noalias() = H * PHt;
+    S += R;
+    for (int i = 0; i < M; ++i)
+      if (!mask_has(mask, i)) S(i, i) = Scalar(1);
+    detail::symmetrize_in_place(S);
+    Mat<Scalar, M, M> L = S;
+    if (!detail::cholesky_in_place(L)) return Status::kNotPositiveDefinite;
+    Vec<Scalar, M> y = nu;
+    detail::cholesky_solve_in_place(L, y);
+    last_.nis = nu.dot(y);
+    const Scalar gate = MT::gate(meas);
+    if (gate_enabled(gate) && !(last_.nis <= gate)) {
+      last_.gated = true;
+      return Status::kGated;
+    }
+    // Kᵀ = S⁻¹ (P Hᵀ)ᵀ, one column of Kᵀ per state.
+    Mat<Scalar, kTangentDim, M> K;
+    for (int a = 0; a < kTangentDim; ++a) {
+      Vec<Scalar, M> col = PHt.row(a).transpose();
+      detail::cholesky_solve_in_place(L, col);
+      K.row(a) = col.transpose();
+    }
+    const Tangent dx = K * nu;
+    Covariance A = Covariance::Identity();
+    A.noalias() -= K * H;
+    Covariance AP;
+    AP.noalias() = A * P;
+    Covariance& Pn = P_[1 - cur_];
+    Pn.noalias() = AP * A.transpose();
+    Mat<Scalar, kTangentDim, M> KR;
+    KR.noalias() = K * R;
+    Pn.noalias() += KR * K.transpose();
+    detail::symmetrize_in_place(Pn);
+    detail::apply_floor(Pn, config_.variance_floor);
+    if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
+        (config_.pd_check == PdCheck::kAlways && !detail::positive_definite(Pn)))
+      return Status::kNotPositiveDefinite;  // computed out of place: nothing committed
+    x_ = Traits::plus(model_, x_, dx);
+    cur_ = 1 - cur_;
+    lower_only_ = false;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    return Status::kOk;
+  }
+
+  Model model_;
+  Config config_;
+  State x_;
+  // Current and scratch covariance: a rejected step never touches the current one. Between
+  // calls only the lower triangle of the current one may be valid (lower_only_); it is
+  // mirrored once, when a full matrix is needed (prediction, dense update, covariance()).
+  mutable Covariance P_[2];
+  mutable bool lower_only_ = false;
+  int cur_ = 0;
+  bool initialized_ = false;
+  UpdateInfo<Scalar> last_;
+};
+
+}  // namespace gust

@@ -1,0 +1,474 @@
+// Generic unscented Kalman filter Ukf<Model> on a manifold (paper §III-B: the standard UKF
+// equations of Simon 2006 / Julier & Uhlmann, with the attitude handled as in Crassidis &
+// Markley 2003 and Tagliabue et al. 2017: the mean lives on the manifold, sigma points are
+// x̄ ⊞ δ_i with δ_i in the tangent chart, and the propagated points are compared with
+// boxminus against the propagated centre point). Compile-time dimensions, fixed-size storage,
+// no virtual calls; the model concept is in gust/estimation/filter_model.hpp.
+//
+// Scaled unscented transform (van der Merwe), N = tangent dimension:
+//   λ = α²(N + κ) − N,  γ = √(N + λ),  δ_{±j} = ±γ L_j  (L Lᵀ = P, Cholesky),
+//   w_m0 = λ/(N + λ),  w_c0 = w_m0 + 1 − α² + β,  w_j = 1/(2(N + λ))   (precomputed).
+// Prediction: Y_i = f(x̄ ⊞ δ_i), d_i = Y_i ⊟ Y_0, d̄ = Σ w_m d_i, x̄⁺ = Y_0 ⊞ d̄,
+//   P⁺ = Σ w_c (d_i − d̄)(d_i − d̄)ᵀ + Q.
+//
+// Linear-substructure hook (optional, exact): when the model declares kNonlinearIndices and
+// the transition is affine with a state-independent matrix B in all other tangent coordinates
+// (l), and propagate_linear_covariance() returns B C Bᵀ, the prediction uses only the 2n + 1
+// sigma points that move the n nonlinear coordinates. With the Cholesky factor taken in the
+// order [nonlinear, linear], the other 2l sigma points leave the nonlinear coordinates at the
+// mean, so their outputs are Y_0 + B(±γ L_c,j) and their contribution has the closed form
+//   2 l w d̄ d̄ᵀ + B C Bᵀ,  C = P_ll − P_ln P_nn⁻¹ P_nl  (the conditional covariance),
+// which is what the full transform with that factor computes, at a fraction of the cost.
+//
+// Updates: selection measurements with diagonal R use the same sequential scalar update as
+// the EKF (the unscented transform of a linear function is exact, so this is the UKF update);
+// other measurements use the unscented transform (sigma points regenerated from the
+// predicted x̄, P) with a Cholesky solve for the gain and P⁺ = P − K S Kᵀ.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "gust/core/status.hpp"
+#include "gust/core/types.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/filter_model.hpp"
+
+namespace gust {
+
+template <typename Scalar, int N>
+struct UkfConfig : FilterConfig<Scalar, N> {
+  Scalar alpha = Scalar(1);  ///< sigma-point spread, in (0, 1]
+  Scalar beta = Scalar(2);   ///< prior-distribution parameter (2 is optimal for a Gaussian), ≥ 0
+  Scalar kappa = Scalar(0);  ///< secondary scaling; N + κ must be > 0
+  /// Use the model's linear-substructure hook when it has one (exact; see the file comment).
+  bool use_linear_substructure = true;
+
+  Validation validate(std::string_view prefix = "ukf") const {
+    Validation v = FilterConfig<Scalar, N>::validate(prefix);
+    v.in_range("alpha", static_cast<double>(alpha), 1e-4, 1.0);
+    v.require(alpha > Scalar(0), "alpha", "must be > 0");
+    v.non_negative("beta", static_cast<double>(beta));
+    v.finite("kappa", static_cast<double>(kappa));
+    v.require(static_cast<double>(N) + static_cast<double>(kappa) > 0.0, "kappa",
+              "must satisfy N + kappa > 0");
+    return v;
+  }
+};
+
+/// Precomputed weights of the scaled unscented transform for dimension n.
+template <typename Scalar>
+struct SigmaWeights {
+  Scalar lambda = Scalar(0);
+  Scalar gamma = Scalar(0);   ///< √(n + λ): sigma points at ±γ L_j
+  Scalar mean0 = Scalar(0);   ///< w_m0
+  Scalar cov0 = Scalar(0);    ///< w_c0
+  Scalar other = Scalar(0);   ///< w_j, j ≠ 0 (mean and covariance)
+
+  static SigmaWeights compute(int n, Scalar alpha, Scalar beta, Scalar kappa) {
+    SigmaWeights w;
+    const Scalar ns = static_cast<Scalar>(n);
+    w.lambda = alpha * alpha * (ns + kappa) - ns;
+    w.gamma = std::sqrt(ns + w.lambda);
+    w.mean0 = w.lambda / (ns + w.lambda);
+    w.cov0 = w.mean0 + Scalar(1) - alpha * alpha + beta;
+    w.other = Scalar(1) / (Scalar(2) * (ns + w.lambda));
+    return w;
+  }
+};
+
+template <class Model>
+class Ukf {
+ public:
+  using ModelType = Model;
+  using Traits = ModelTraits<Model>;
+  using Scalar = typename Traits::Scalar;
+  static constexpr int kStateDim = Traits::kStateDim;
+  static constexpr int kTangentDim = Traits::kTangentDim;
+  static constexpr int kInputDim = Traits::kInputDim;
+  static constexpr int kSigmaPoints = 2 * kTangentDim + 1;
+  using State = typename Traits::State;
+  using Input = typename Traits::Input;
+  using Tangent = typename Traits::Tangent;
+  using Covariance = typename Traits::Covariance;
+  using Config = UkfConfig<Scalar, kTangentDim>;
+
+ private:
+  static constexpr int N = kTangentDim;
+  static constexpr int kNl = Traits::kNonlinearDim > 0 ? Traits::kNonlinearDim : 0;
+  static constexpr int kLin = N - kNl;
+
+  template <class T, class = void>
+  struct has_linear_hook : std::false_type {};
+  template <class T>
+  struct has_linear_hook<T, std::void_t<decltype(std::declval<const T&>().propagate_linear_covariance(
+                                std::declval<const Mat<Scalar, kLin, kLin>&>(), std::declval<const Input&>(),
+                                std::declval<Scalar>(), std::declval<Covariance&>()))>> : std::true_type {};
+
+  // Tangent coordinates in Cholesky order: the declared nonlinear ones first, then the rest
+  // in increasing order (the order the linear hook receives its C in).
+  static constexpr std::array<int, N> make_order() {
+    std::array<int, N> order{};
+    bool nonlinear[N] = {};
+    int k = 0;
+    if constexpr (kNl > 0) {
+      for (int i = 0; i < kNl; ++i) {
+        order[k++] = Model::kNonlinearIndices[i];
+        nonlinear[Model::kNonlinearIndices[i]] = true;
+      }
+    }
+    for (int i = 0; i < N; ++i)
+      if (!nonlinear[i]) order[k++] = i;
+    return order;
+  }
+  static constexpr bool order_valid() {
+    if constexpr (kNl > 0) {
+      bool seen[N] = {};
+      for (int i = 0; i < kNl; ++i) {
+        const int j = Model::kNonlinearIndices[i];
+        if (j < 0 || j >= N || seen[j]) return false;
+        seen[j] = true;
+      }
+    }
+    return true;
+  }
+  static_assert(order_valid(),
+                "Model::kNonlinearIndices must hold distinct tangent indices in [0, kTangentDim)");
+  static constexpr std::array<int, N> kOrder = make_order();
+
+ public:
+  /// The model provides the exact linear-substructure shortcut (see the file comment).
+  static constexpr bool kHasLinearSubstructure = kNl > 0 && kLin > 0 && has_linear_hook<Model>::value;
+
+  explicit Ukf(const Model& model = Model(), const Config& config = Config())
+      : model_(model),
+        config_(validated(config)),
+        w_(SigmaWeights<Scalar>::compute(N, config_.alpha, config_.beta, config_.kappa)) {
+    reset();
+  }
+
+  Status initialize(const State& x0, const Covariance& P0) noexcept {
+    if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
+    Covariance P = P0;
+    detail::symmetrize_in_place(P);
+    if (!detail::positive_definite(P)) return Status::kNotPositiveDefinite;
+    x_ = x0;
+    P_[cur_] = P;
+    lower_only_ = false;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    initialized_ = true;
+    return Status::kOk;
+  }
+
+  void reset() noexcept {
+    x_.setZero();
+    P_[0].setIdentity();
+    P_[1].setIdentity();
+    cur_ = 0;
+    lower_only_ = false;
+    initialized_ = false;
+    last_ = UpdateInfo<Scalar>{};
+  }
+
+  bool initialized() const noexcept { return initialized_; }
+
+  Status predict(const Input& u, Scalar dt) noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
+    if (!u.allFinite()) return Status::kNanInput;
+    if constexpr (Traits::kHasInputCheck) {
+      const Status s = model_.check_input(u);
+      if (s != Status::kOk) return s;
+    }
+    make_full();
+    State x_new;
+    Status st;
+    if constexpr (kHasLinearSubstructure) {
+      st = config_.use_linear_substructure ? propagate_reduced(u, dt, x_new) : propagate_full(u, dt, x_new);
+    } else {
+      st = propagate_full(u, dt, x_new);
+    }
+    if (st != Status::kOk) return st;
+    Covariance& Pn = P_[1 - cur_];  // only its lower triangle is valid (see propagate_*)
+    add_process_noise(x_, u, dt, Pn);
+    detail::apply_cap(Pn, config_.variance_cap);
+    const bool healthy = config_.pd_check == PdCheck::kNever ? detail::diagonal_healthy(Pn)
+                                                             : detail::positive_definite(Pn);
+    if (!healthy) {
+      if (!Pn.allFinite()) return Status::kNanDetected;
+      detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
+      st = Status::kNotPositiveDefinite;
+    }
+    x_ = x_new;
+    cur_ = 1 - cur_;
+    lower_only_ = true;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    return st;
+  }
+
+  template <class Z>
+  Status update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    last_ = UpdateInfo<Scalar>{};
+    last_.status = update_impl(meas, z, detail::clip_mask<MT::kDim>(mask));
+    return last_.status;
+  }
+
+  template <class Z>
+  Status reset_to_measurement(const Z& meas,
+                              const typename MeasurementTraits<Z, Model>::Measurement& z,
+                              MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
+    if (!initialized_) return Status::kNotInitialized;
+    mask = detail::clip_mask<MT::kDim>(mask);
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu = meas.innovation(x_, z);
+    int dof = 0;
+    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
+    make_full();
+    return detail::selection_reset(model_, x_, P_[cur_], meas, nu, mask);
+  }
+
+  const State& state() const noexcept { return x_; }
+  /// The covariance (exactly symmetric).
+  const Covariance& covariance() const noexcept {
+    make_full();
+    return P_[cur_];
+  }
+  const Model& model() const noexcept { return model_; }
+  Model& model() noexcept { return model_; }
+  const Config& config() const noexcept { return config_; }
+  const SigmaWeights<Scalar>& weights() const noexcept { return w_; }
+  const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
+
+ private:
+  void make_full() const noexcept {
+    if (lower_only_) {
+      detail::mirror_lower(P_[cur_]);
+      lower_only_ = false;
+    }
+  }
+
+  void add_process_noise(const State& x, const Input& u, Scalar dt, Covariance& P) const {
+    if constexpr (Traits::kHasDiagonalProcessNoise) {
+      P.diagonal() += model_.process_noise_diagonal(x, u, dt);
+    } else {
+      Covariance Q;
+      model_.process_noise(x, u, dt, Q);
+      P += Q;
+    }
+  }
+
+  // Lower Cholesky factor of P in kOrder; on failure the current covariance is repaired.
+  bool ordered_factor(Covariance& L) noexcept {
+    const Covariance& P = P_[cur_];
+    for (int b = 0; b < N; ++b)
+      for (int a = 0; a < N; ++a) L(a, b) = P(kOrder[a], kOrder[b]);
+    if (detail::cholesky_in_place(L)) return true;
+    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+    return false;
+  }
+
+  // Full scaled unscented transform through the transition (2N + 1 points).
+  Status propagate_full(const Input& u, Scalar dt, State& x_new) noexcept {
+    Covariance L;
+    if (!ordered_factor(L)) return Status::kNotPositiveDefinite;
+    const State Y0 = model_.transition(x_, u, dt);
+    if (!Y0.allFinite()) return Status::kNanDetected;
+    for (int j = 0; j < N; ++j) {
+      Tangent delta = Tangent::Zero();
+      for (int a = j; a < N; ++a) delta(kOrder[a]) = w_.gamma * L(a, j);
+      D_.col(2 * j) = Traits::minus(model_, model_.transition(Traits::plus(model_, x_, delta), u, dt), Y0);
+      D_.col(2 * j + 1) =
+          Traits::minus(model_, model_.transition(Traits::plus(model_, x_, Tangent(-delta)), u, dt), Y0);
+    }
+    const Tangent dbar = w_.other * D_.rowwise().sum();
+    x_new = Traits::plus(model_, Y0, dbar);
+    if (!x_new.allFinite()) return Status::kNanDetected;
+    D_.colwise() -= dbar;
+    Covariance& Pn = P_[1 - cur_];
+    Pn.setZero();
+    detail::lower_rank_update(Pn, D_, 2 * N, w_.other);
+    detail::lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, w_.cov0);
+    return Status::kOk;
+  }
+
+  // The same transform through the 2n + 1 points that move the nonlinear coordinates, plus
+  // the closed-form contribution of the linear ones (see the file comment).
+  Status propagate_reduced(const Input& u, Scalar dt, State& x_new) noexcept {
+    if constexpr (kHasLinearSubstructure) {
+      const Covariance& P = P_[cur_];
+      Mat<Scalar, kNl, kNl> L;
+      Mat<Scalar, kNl, kLin> Mt;  // L⁻¹ P_nl, so that M = Mtᵀ = P_ln L⁻ᵀ
+      Mat<Scalar, kLin, kLin> C;
+      for (int b = 0; b < kNl; ++b)
+        for (int a = 0; a < kNl; ++a) L(a, b) = P(kOrder[a], kOrder[b]);
+      if (!detail::cholesky_in_place(L)) {
+        detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+        return Status::kNotPositiveDefinite;
+      }
+      for (int c = 0; c < kLin; ++c) {
+        const int lc = kOrder[kNl + c];
+        for (int i = 0; i < kNl; ++i) {
+          Scalar s = P(kOrder[i], lc);
+          for (int k = 0; k < i; ++k) s -= L(i, k) * Mt(k, c);
+          Mt(i, c) = s / L(i, i);
+        }
+      }
+      for (int b = 0; b < kLin; ++b)
+        for (int a = 0; a < kLin; ++a) C(a, b) = P(kOrder[kNl + a], kOrder[kNl + b]);
+      // C = P_ll − M Mᵀ with M = Mtᵀ (lower triangle, mirrored: the hook may read all of C).
+      const Mat<Scalar, kLin, kNl> M = Mt.transpose();
+      detail::lower_rank_update(C, M, kNl, Scalar(-1));
+      detail::mirror_lower(C);
+      const State Y0 = model_.transition(x_, u, dt);
+      if (!Y0.allFinite()) return Status::kNanDetected;
+      for (int j = 0; j < kNl; ++j) {
+        Tangent delta = Tangent::Zero();
+        for (int a = j; a < kNl; ++a) delta(kOrder[a]) = w_.gamma * L(a, j);
+        for (int c = 0; c < kLin; ++c) delta(kOrder[kNl + c]) = w_.gamma * Mt(j, c);
+        Dn_.col(2 * j) = Traits::minus(model_, model_.transition(Traits::plus(model_, x_, delta), u, dt), Y0);
+        Dn_.col(2 * j + 1) =
+            Traits::minus(model_, model_.transition(Traits::plus(model_, x_, Tangent(-delta)), u, dt), Y0);
+      }
+      const Tangent dbar = w_.other * Dn_.rowwise().sum();
+      x_new = Traits::plus(model_, Y0, dbar);
+      if (!x_new.allFinite()) return Status::kNanDetected;
+      Dn_.colwise() -= dbar;
+      Covariance& Pn = P_[1 - cur_];
+      model_.propagate_linear_covariance(C, u, dt, Pn);
+      detail::lower_rank_update(Pn, Dn_, 2 * kNl, w_.other);
+      const Scalar wd = w_.cov0 + Scalar(2 * kLin) * w_.other;
+      detail::lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, wd);
+      return Status::kOk;
+    } else {
+      (void)u;
+      (void)dt;
+      (void)x_new;
+      return Status::kInvalidArgument;
+    }
+  }
+
+  template <class Z>
+  Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                     MeasurementMask mask) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    if (!initialized_) return Status::kNotInitialized;
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu0 = meas.innovation(x_, z);
+    int dof = 0;
+    if (detail::check_innovation(nu0, mask, &dof) != Status::kOk) return Status::kNanInput;
+    last_.dof = dof;
+    if (dof == 0) return Status::kOk;
+    if constexpr (MT::kIsSelection) {
+      lower_only_ = true;
+      return detail::selection_update(model_, config_, x_, P_[cur_], meas, nu0, mask, last_);
+    } else {
+      return unscented_update(meas, z, nu0, mask);
+    }
+  }
+
+  // Unscented measurement update with innovations ν_i = z ⊟ h(χ_i); h_i − h̄ = −(ν_i − ν̄).
+  template <class Z>
+  Status unscented_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                          const typename MeasurementTraits<Z, Model>::Innovation& nu0,
+                          MeasurementMask mask) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    constexpr int M = MT::kDim;
+    make_full();
+    Covariance L;
+    if (!ordered_factor(L)) return Status::kNotPositiveDefinite;
+    Mat<Scalar, M, 2 * N> Nu;
+    for (int j = 0; j < N; ++j) {
+      Tangent delta = Tangent::Zero();
+      for (int a = j; a < N; ++a) delta(kOrder[a]) = w_.gamma * L(a, j);
+      D_.col(2 * j) = delta;
+      D_.col(2 * j + 1) = -delta;
+      Nu.col(2 * j) = meas.innovation(Traits::plus(model_, x_, delta), z);
+      Nu.col(2 * j + 1) = meas.innovation(Traits::plus(model_, x_, Tangent(-delta)), z);
+    }
+    for (int i = 0; i < M; ++i)
+      if (!mask_has(mask, i)) Nu.row(i).setZero();
+    typename MT::Innovation n0 = nu0;
+    for (int i = 0; i < M; ++i)
+      if (!mask_has(mask, i)) n0(i) = Scalar(0);
+    if (!Nu.allFinite()) return Status::kNanInput;
+    const typename MT::Innovation nubar = w_.mean0 * n0 + w_.other * Nu.rowwise().sum();
+    Nu.colwise() -= nubar;
+    const typename MT::Innovation c0 = n0 - nubar;
+    typename MT::NoiseCovariance R = MT::noise_covariance(meas);
+    if (!R.allFinite()) return Status::kInvalidArgument;
+    Mat<Scalar, M, M> S;
+    S.noalias() = w_.other * (Nu * Nu.transpose());
+    S.noalias() += w_.cov0 * (c0 * c0.transpose());
+    S += R;
+    for (int i = 0; i < M; ++i) {
+      if (mask_has(mask, i)) continue;
+      S.row(i).setZero();
+      S.col(i).setZero();
+      S(i, i) = Scalar(1);
+    }
+    detail::symmetrize_in_place(S);
+    Mat<Scalar, M, M> LS = S;
+    if (!detail::cholesky_in_place(LS)) return Status::kNotPositiveDefinite;
+    Vec<Scalar, M> y = nubar;
+    detail::cholesky_solve_in_place(LS, y);
+    last_.nis = nubar.dot(y);
+    const Scalar gate = MT::gate(meas);
+    if (gate_enabled(gate) && !(last_.nis <= gate)) {
+      last_.gated = true;
+      return Status::kGated;
+    }
+    Mat<Scalar, N, M> Pxz;
+    Pxz.noalias() = -w_.other * (D_ * Nu.transpose());
+    Mat<Scalar, N, M> K;
+    for (int a = 0; a < N; ++a) {
+      Vec<Scalar, M> col = Pxz.row(a).transpose();
+      detail::cholesky_solve_in_place(LS, col);
+      K.row(a) = col.transpose();
+    }
+    const Tangent dx = K * nubar;
+    Covariance& Pn = P_[1 - cur_];
+    Pn = P_[cur_];
+    Pn.noalias() -= K * Pxz.transpose();
+    detail::symmetrize_in_place(Pn);
+    detail::apply_floor(Pn, config_.variance_floor);
+    if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
+        (config_.pd_check == PdCheck::kAlways && !detail::positive_definite(Pn)))
+      return Status::kNotPositiveDefinite;
+    x_ = Traits::plus(model_, x_, dx);
+    cur_ = 1 - cur_;
+    lower_only_ = false;
+    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    return Status::kOk;
+  }
+
+  Model model_;
+  Config config_;
+  SigmaWeights<Scalar> w_;
+  State x_;
+  // Current and scratch covariance: a rejected step never touches the current one. Between
+  // calls only the lower triangle of the current one may be valid (lower_only_); it is
+  // mirrored once, when a full matrix is needed (prediction, dense update, covariance()).
+  mutable Covariance P_[2];
+  mutable bool lower_only_ = false;
+  int cur_ = 0;
+  bool initialized_ = false;
+  UpdateInfo<Scalar> last_;
+  Mat<Scalar, N, 2 * N> D_;             // sigma-point deviations (full transform)
+  Mat<Scalar, N, 2 * (kNl > 0 ? kNl : 1)> Dn_;  // deviations of the reduced transform
+};
+
+}  // namespace gust
