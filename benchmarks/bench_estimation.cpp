@@ -22,7 +22,18 @@
 #include <string>
 #include <vector>
 
+#if defined(__has_include)
+#if __has_include(<valgrind/callgrind.h>)
 #include <valgrind/callgrind.h>
+#define GUST_HAVE_CALLGRIND 1
+#endif
+#endif
+#ifndef GUST_HAVE_CALLGRIND
+// Without valgrind's header (e.g. a cross build) --callgrind still runs the fixed-count loop;
+// run valgrind with --toggle-collect=... or count the whole program instead.
+#define CALLGRIND_START_INSTRUMENTATION
+#define CALLGRIND_STOP_INSTRUMENTATION
+#endif
 
 #include "gust/estimation/disturbance_ekf.hpp"
 #include "gust/estimation/disturbance_ukf.hpp"

@@ -11,4 +11,5 @@
 #include "gust/numerics.hpp"
 #include "gust/model/rigid_body.hpp"
 #include "gust/model/wrench_estimate.hpp"
+#include "gust/estimation.hpp"
 #include "gust/control/controller.hpp"

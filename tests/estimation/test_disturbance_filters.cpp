@@ -79,7 +79,7 @@ TEST_CASE("disturbance EKF Jacobians match central differences", "[estimation][e
   }
 }
 
-TEST_CASE("block-sparse F P Fᵀ + Q equals the dense product", "[estimation][ekf][structure]") {
+TEST_CASE("block-sparse F P Fᵀ equals the dense product", "[estimation][ekf][structure]") {
   const auto model = gust::DisturbanceEkfModel<double>::from_config(config());
   gust_test::Rng rng(32);
   for (int i = 0; i < 50; ++i) {
@@ -89,8 +89,7 @@ TEST_CASE("block-sparse F P Fᵀ + Q equals the dense product", "[estimation][ek
     const double dt = rng.uniform(0.001, 0.1);
     Mat18 F;
     model.transition_jacobian(x, u, dt, F);
-    Mat18 dense = F * P * F.transpose();
-    dense.diagonal() += model.process_noise_diagonal(x, u, dt);
+    const Mat18 dense = F * P * F.transpose();
     Mat18 blocks;
     model.predict_covariance(x, u, dt, P, blocks);
     gust::detail::mirror_lower(blocks);  // the hook fills the lower triangle

@@ -4,6 +4,7 @@
 // measurements. Stands in for gust::sim until the estimator scenario tests move there.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -50,7 +51,12 @@ struct HoverSim {
   /// Computes (T, η_prop) for the current truth state (the controller ignores f_ext).
   void control() {
     const double m = body.mass();
-    const Eigen::Vector3d a_des = kp * (p_ref - x.p_W) - kd * x.v_W + Eigen::Vector3d(0, 0, 9.81);
+    Eigen::Vector3d a_des = kp * (p_ref - x.p_W) - kd * x.v_W;
+    // Tilt and climb limits keep the loop sane for any reference jump.
+    const double a_xy = a_des.head<2>().norm();
+    if (a_xy > 6.0) a_des.head<2>() *= 6.0 / a_xy;
+    a_des(2) = std::min(std::max(a_des(2), -6.0), 8.0);
+    a_des(2) += 9.81;
     thrust = m * a_des.norm();
     const Eigen::Vector3d z_des = a_des.normalized();
     const Eigen::Vector3d x_c(std::cos(yaw_ref), std::sin(yaw_ref), 0);

@@ -6,6 +6,8 @@
 
 #include <array>
 
+#include "gust/core/index.hpp"
+
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
@@ -16,9 +18,10 @@
 namespace gust {
 namespace detail {
 
-/// FilterT is Ekf<…> or Ukf<…> of a disturbance model; ForceStored / TorqueStored are the
-/// stored offsets of f_ext and η_ext (the tangent offsets are dist_idx's).
-template <class FilterT, int ForceStored, int TorqueStored>
+/// FilterT is Ekf<…> or Ukf<…> of a disturbance model; RateStored, ForceStored, TorqueStored
+/// are the stored offsets of ω, f_ext and η_ext (the tangent offsets are dist_idx's; p and v
+/// are stored at their tangent offsets in both filters).
+template <class FilterT, int RateStored, int ForceStored, int TorqueStored>
 class DisturbanceFilterBase {
  public:
   using Filter = FilterT;
@@ -85,9 +88,13 @@ class DisturbanceFilterBase {
   }
 
   /// One group's update, with recovery: after cfg.gate_reset_count consecutive gated updates
-  /// the group's states are re-initialised from the measurement (reported as kFallback).
+  /// the group's states are re-initialised from the measurement, and the states it drives are
+  /// reset to their prior (velocity and position: f_ext; attitude and rates: η_ext; position
+  /// or attitude without velocity or rates measured: those too) — a wrong disturbance
+  /// estimate is what keeps such a group inconsistent. Reported as kFallback. `mask` is the
+  /// whole measurement's mask.
   template <class Z, class Zv>
-  Status update_group(int g, const Z& model, const Zv& zg, MeasurementMask bits) noexcept {
+  Status update_group(int g, const Z& model, const Zv& zg, MeasurementMask bits, MeasurementMask mask) noexcept {
     auto& info = info_[static_cast<std::size_t>(g)];
     if (bits == 0u) {
       info = UpdateInfo<Scalar>{};
@@ -99,15 +106,47 @@ class DisturbanceFilterBase {
     if (s == Status::kGated) {
       if (cfg_.gate_reset_count > 0 && ++count >= cfg_.gate_reset_count) {
         count = 0;
-        const Status r = filter_.reset_to_measurement(model, zg, bits);
-        s = r == Status::kOk ? Status::kFallback : r;
+        Status r = filter_.reset_to_measurement(model, zg, bits);
+        if (is_ok(r)) r = reset_driven_states(g, mask);
+        s = is_ok(r) ? Status::kFallback : r;
         info.status = s;
       }
-    } else if (s == Status::kOk) {
+    } else if (is_ok(s)) {
       count = 0;
     }
     return s;
   }
+
+  /// Once per step, after all groups: the Cholesky check of cfg.pd_check == kAfterUpdate/kAlways
+  /// (also when every group was rejected: the prediction may have lost definiteness then).
+  Status finish_update(Status s) noexcept {
+    if (filter_.initialized() && checks_after_update(cfg_.pd_check)) s = worst(s, filter_.check_covariance());
+    return s;
+  }
+
+ private:
+  Status reset_driven_states(int g, MeasurementMask mask) noexcept {
+    const Scalar vu = cfg_.init_sigma_unmeasured * cfg_.init_sigma_unmeasured;
+    Status s = Status::kOk;
+    if (g == dist_meas::kPosition || g == dist_meas::kVelocity)
+      s = worst(s, reset_to_zero(dist_idx::force.start, ForceStored,
+                                 cfg_.init_sigma_force * cfg_.init_sigma_force));
+    if (g == dist_meas::kAttitude || g == dist_meas::kRate)
+      s = worst(s, reset_to_zero(dist_idx::torque.start, TorqueStored,
+                                 cfg_.init_sigma_torque * cfg_.init_sigma_torque));
+    if (g == dist_meas::kPosition && dist_meas::group_bits(mask, dist_meas::kVelocity) == 0u)
+      s = worst(s, reset_to_zero(dist_idx::vel.start, dist_idx::vel.start, vu));
+    if (g == dist_meas::kAttitude && dist_meas::group_bits(mask, dist_meas::kRate) == 0u)
+      s = worst(s, reset_to_zero(dist_idx::rate.start, RateStored, vu));
+    return s;
+  }
+  Status reset_to_zero(int tangent_start, int stored_start, Scalar variance) noexcept {
+    const std::array<int, 3> idx{{tangent_start, tangent_start + 1, tangent_start + 2}};
+    const Vec3<Scalar> delta = -filter_.state().template segment<3>(stored_start);
+    return filter_.reset_coordinates(idx, delta, Vec3<Scalar>::Constant(variance));
+  }
+
+ protected:
 
   Config cfg_;
   Filter filter_;

@@ -20,38 +20,45 @@ namespace detail {
 /// Returns false when a pivot is not strictly positive and finite. A plain fixed-size loop:
 /// cheaper than Eigen's dynamic-block LLT at these sizes and obviously allocation-free.
 template <int J, typename Scalar, int N>
-bool cholesky_from_column(Mat<Scalar, N, N>& A) noexcept {
+bool cholesky_from_column(Mat<Scalar, N, N>& A, Scalar rel_tol) noexcept {
   if constexpr (J == N) {
     return true;
   } else {
     // Left-looking column J: fixed-size segments down contiguous columns, so the compiler
     // vectorises and unrolls every update; no reduction, so no reassociation is needed.
     constexpr int R = N - J;
+    const Scalar a = A(J, J);
     auto col = A.template block<R, 1>(J, J);
     for (int k = 0; k < J; ++k) col.noalias() -= A(J, k) * A.template block<R, 1>(J, k);
     const Scalar d = A(J, J);
-    if (!(d > Scalar(0)) || !(d < std::numeric_limits<Scalar>::infinity())) return false;
+    if (!(d > rel_tol * a) || !(d > Scalar(0)) || !(d < std::numeric_limits<Scalar>::infinity())) return false;
     const Scalar l = std::sqrt(d);
     col *= Scalar(1) / l;
     A(J, J) = l;
-    return cholesky_from_column<J + 1>(A);
+    return cholesky_from_column<J + 1>(A, rel_tol);
   }
 }
 
 /// In-place lower Cholesky factor of a symmetric N×N matrix (reads the lower triangle; the
 /// strict upper triangle is left as it was). Returns false when a pivot is not strictly
-/// positive and finite. Unrolled at compile time: cheaper than Eigen's dynamic-block LLT at
-/// these sizes and obviously allocation-free.
+/// positive and finite, or not above rel_tol times its diagonal entry (the conditional
+/// variance of a coordinate given the earlier ones, relative to its variance). Unrolled at
+/// compile time: cheaper than Eigen's dynamic-block LLT at these sizes, allocation-free.
 template <typename Scalar, int N>
-bool cholesky_in_place(Mat<Scalar, N, N>& A) noexcept {
-  return cholesky_from_column<0>(A);
+bool cholesky_in_place(Mat<Scalar, N, N>& A, Scalar rel_tol = Scalar(0)) noexcept {
+  return cholesky_from_column<0>(A, rel_tol);
 }
 
-/// True when P is finite and numerically positive definite (Cholesky succeeds).
+/// Relative pivot margin of the health check: a covariance whose conditional variances fall
+/// to within rounding of zero (64 ε of the variance) is treated as not positive definite.
+template <typename Scalar>
+constexpr Scalar kPdRelativeTolerance = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
+
+/// True when P is finite and positive definite with a margin (reads the lower triangle).
 template <typename Scalar, int N>
 bool positive_definite(const Mat<Scalar, N, N>& P) noexcept {
   Mat<Scalar, N, N> L = P;
-  return cholesky_in_place(L);
+  return cholesky_in_place(L, kPdRelativeTolerance<Scalar>);
 }
 
 /// Solves L Lᵀ x = b in place for a factor from cholesky_in_place.
@@ -294,13 +301,12 @@ Status selection_update(const Model& model,
   if (!gate_enabled(gate)) info.nis = nis;
   apply_floor(P, cfg.variance_floor);
   if (st != Status::kOk || !dx.allFinite() || !diagonal_healthy(P) ||
-      (cfg.pd_check == PdCheck::kAlways && !positive_definite(P))) {
+      (checks_after_update(cfg.pd_check) && !positive_definite(P))) {
     repair_covariance(P, cfg.variance_floor, cfg.variance_cap);
     return Status::kNotPositiveDefinite;
   }
   x = T::plus(model, x, dx);
-  if constexpr (T::kHasNormalize) model.normalize(x, P);
-  return Status::kOk;
+  return T::finish(model, x, P);
 }
 
 /// Re-initialises the selected states from a selection measurement: x[sel] ← z, their
@@ -328,8 +334,35 @@ Status selection_reset(const Model& model,
     P.col(j).setZero();
     P(j, j) = r(i);
   }
-  if constexpr (T::kHasNormalize) model.normalize(x, P);
-  return Status::kOk;
+  return T::finish(model, x, P);
+}
+
+/// x ← x ⊞ δ with δ non-zero only at the tangent coordinates idx, whose correlations are
+/// dropped and whose variances are set (a PD-preserving reset of part of the state).
+template <class Model, std::size_t KS>
+Status reset_coordinates(const Model& model, typename ModelTraits<Model>::State& x,
+                         typename ModelTraits<Model>::Covariance& P, const std::array<int, KS>& idx,
+                         const Vec<typename ModelTraits<Model>::Scalar, static_cast<int>(KS)>& delta,
+                         const Vec<typename ModelTraits<Model>::Scalar, static_cast<int>(KS)>& variance) noexcept {
+  constexpr int K = static_cast<int>(KS);
+  using T = ModelTraits<Model>;
+  using Scalar = typename T::Scalar;
+  if (!delta.allFinite()) return Status::kNanInput;
+  for (int i = 0; i < K; ++i) {
+    if (idx[static_cast<std::size_t>(i)] < 0 || idx[static_cast<std::size_t>(i)] >= T::kTangentDim ||
+        !(variance(i) > Scalar(0)) || !std::isfinite(variance(i)))
+      return Status::kInvalidArgument;
+  }
+  typename T::Tangent dx = T::Tangent::Zero();
+  for (int i = 0; i < K; ++i) dx(idx[static_cast<std::size_t>(i)]) = delta(i);
+  x = T::plus(model, x, dx);
+  for (int i = 0; i < K; ++i) {
+    const int j = idx[static_cast<std::size_t>(i)];
+    P.row(j).setZero();
+    P.col(j).setZero();
+    P(j, j) = variance(i);
+  }
+  return T::finish(model, x, P);
 }
 
 }  // namespace detail

@@ -39,6 +39,7 @@ struct DisturbanceEkfModel {
   Tangent q_density = Tangent::Constant(Scalar(1e-4));  ///< σ² per state: Q = q_density · dt
   Scalar max_thrust = Scalar(1e3);
   Scalar max_torque = Scalar(1e2);
+  DisturbanceStateLimits<Scalar> limits{};
 
   static DisturbanceEkfModel from_config(const DisturbanceFilterConfig<Scalar>& cfg) {
     DisturbanceEkfModel m;
@@ -46,6 +47,7 @@ struct DisturbanceEkfModel {
     m.q_density = cfg.process_noise_density();
     m.max_thrust = cfg.max_thrust;
     m.max_torque = cfg.max_torque;
+    m.limits = DisturbanceStateLimits<Scalar>::from_config(cfg);
     return m;
   }
 
@@ -98,7 +100,8 @@ struct DisturbanceEkfModel {
     F.diagonal().array() += Scalar(1);
   }
 
-  /// P_out = F P Fᵀ + Q by blocks. With F = I + G, G = dt·A, whose non-zero 3×3 blocks are
+  /// P_out = F P Fᵀ by blocks (gust::Ekf caps it and adds Q). With F = I + G, G = dt·A, whose
+  /// non-zero 3×3 blocks are
   /// G_pv = dt I, G_ve, G_vf = dt/m I, G_ee, G_eω, G_ωω, G_ωη = dt J⁻¹ (rows f, η are zero):
   ///   F P Fᵀ = P + Z + Zᵀ + G Z,   Z = P Gᵀ,
   /// where Z has non-zero columns only for [p v e ω] (12) and G Z only the 12×12 block of
@@ -132,7 +135,6 @@ struct DisturbanceEkfModel {
     W.template middleRows<3>(e).noalias() = G_ee * Z.template middleRows<3>(e) + G_ew * Z.template middleRows<3>(w);
     W.template middleRows<3>(w).noalias() = G_ww * Z.template middleRows<3>(w) + G_wt * Z.template middleRows<3>(t);
     assemble_lower<0>(P, Z, W, P_out);
-    P_out.diagonal() += q_density * dt;
   }
 
   Tangent process_noise_diagonal(const State&, const Input&, Scalar dt) const { return q_density * dt; }
@@ -142,6 +144,16 @@ struct DisturbanceEkfModel {
     for (int i = 1; i < 4; ++i)
       if (!(std::abs(u(i)) <= max_torque)) return Status::kInvalidArgument;
     return Status::kOk;
+  }
+
+  /// Keeps the state in its domain (the Euler angles are canonicalised by normalize()).
+  bool saturate(State& x) const {
+    bool c = detail::clip(seg(x, dist_idx::pos), limits.position);
+    c |= detail::clip(seg(x, dist_idx::vel), limits.velocity);
+    c |= detail::clip(seg(x, dist_idx::rate), limits.rate);
+    c |= detail::clip(seg(x, dist_idx::force), limits.force);
+    c |= detail::clip(seg(x, dist_idx::torque), limits.torque);
+    return c;
   }
 
   /// Canonical Euler angles: φ, ψ wrapped to (−π, π]; past gimbal lock (|θ| > π/2) the same
@@ -193,10 +205,10 @@ struct DisturbanceEkfModel {
 /// The disturbance EKF with its measurement groups (a front end for gust::Ekf).
 template <typename Scalar = double>
 class DisturbanceEkf
-    : public detail::DisturbanceFilterBase<Ekf<DisturbanceEkfModel<Scalar>>, dist_idx::force.start,
-                                           dist_idx::torque.start> {
-  using Base = detail::DisturbanceFilterBase<Ekf<DisturbanceEkfModel<Scalar>>, dist_idx::force.start,
-                                             dist_idx::torque.start>;
+    : public detail::DisturbanceFilterBase<Ekf<DisturbanceEkfModel<Scalar>>, dist_idx::rate.start,
+                                           dist_idx::force.start, dist_idx::torque.start> {
+  using Base = detail::DisturbanceFilterBase<Ekf<DisturbanceEkfModel<Scalar>>, dist_idx::rate.start,
+                                             dist_idx::force.start, dist_idx::torque.start>;
 
  public:
   using typename Base::Config;
@@ -246,13 +258,13 @@ class DisturbanceEkf
   /// own gate; returns the most severe group status.
   Status update(const Measurement& z) noexcept {
     const MeasurementMask m = z.mask;
-    Status s = this->update_group(dist_meas::kPosition, pos_, z.p_W, dist_meas::group_bits(m, 0));
-    s = worst(s, this->update_group(dist_meas::kVelocity, vel_, z.v_W, dist_meas::group_bits(m, 1)));
+    Status s = this->update_group(dist_meas::kPosition, pos_, z.p_W, dist_meas::group_bits(m, 0), m);
+    s = worst(s, this->update_group(dist_meas::kVelocity, vel_, z.v_W, dist_meas::group_bits(m, 1), m));
     const MeasurementMask ab = dist_meas::group_bits(m, dist_meas::kAttitude);
-    if (ab != 0u) s = worst(s, this->update_group(dist_meas::kAttitude, att_, z.euler(), ab));
-    else this->update_group(dist_meas::kAttitude, att_, Vec3<Scalar>::Zero().eval(), 0u);
-    s = worst(s, this->update_group(dist_meas::kRate, rate_, z.omega_B, dist_meas::group_bits(m, 3)));
-    return s;
+    if (ab != 0u) s = worst(s, this->update_group(dist_meas::kAttitude, att_, z.euler(), ab, m));
+    else this->update_group(dist_meas::kAttitude, att_, Vec3<Scalar>::Zero().eval(), 0u, m);
+    s = worst(s, this->update_group(dist_meas::kRate, rate_, z.omega_B, dist_meas::group_bits(m, 3), m));
+    return this->finish_update(s);
   }
 
   /// predict(u, dt) then update(z) (the update runs even if the prediction was rejected).

@@ -89,6 +89,11 @@ constexpr MeasurementMask group_bits(MeasurementMask mask, int g) noexcept {
 }
 }  // namespace dist_meas
 
+/// Largest accepted magnitude of a measured Euler angle [rad]: any angle is wrapped, but beyond
+/// this the wrap loses precision and the value is certainly not an attitude.
+template <typename Scalar>
+inline constexpr Scalar kMaxEulerAngle = Scalar(1e4);
+
 enum class AttitudeForm : std::uint8_t { kEuler, kQuaternion };
 
 /// The state estimator's output at one instant: z = [p̃ ṽ att̃ ω̃]. Components whose mask bit
@@ -122,6 +127,19 @@ struct VehicleMeasurement {
     m.q_W_B = q;
     m.omega_B = omega;
     return m;
+  }
+  /// kOk, or why the attitude components selected by `bits` (3 bits) cannot be used: NaN/Inf
+  /// (kNanInput) or Euler angles beyond kMaxEulerAngle (kInvalidArgument).
+  Status check_attitude(MeasurementMask bits) const {
+    if (bits == 0u) return Status::kOk;
+    if (attitude_form == AttitudeForm::kQuaternion)
+      return q_W_B.coeffs().allFinite() ? Status::kOk : Status::kNanInput;
+    for (int i = 0; i < 3; ++i) {
+      if (!mask_has(bits, i)) continue;
+      if (!std::isfinite(rpy(i))) return Status::kNanInput;
+      if (!(std::abs(rpy(i)) <= kMaxEulerAngle<Scalar>)) return Status::kInvalidArgument;
+    }
+    return Status::kOk;
   }
   /// The attitude as Euler angles (converted if given as a quaternion).
   Vec3<Scalar> euler() const {
@@ -169,13 +187,17 @@ struct DisturbanceFilterConfig {
   /// the measurement (0: never).
   int gate_reset_count = 20;
 
-  // Accepted domain; outside it inputs are rejected with kInvalidArgument (kInvalidDt for dt).
+  // Accepted domain. Inputs and measurements outside it are rejected with kInvalidArgument
+  // (kInvalidDt for dt); the state is kept inside it (clipped, reported as kSaturated), which
+  // also stops forward Euler from running away on Euler's equations at absurd rates.
   Scalar max_dt = Scalar(0.5);          ///< [s]
   Scalar max_thrust = Scalar(1e3);      ///< |T| [N]
   Scalar max_torque = Scalar(1e2);      ///< |η_prop,i| [N·m]
   Scalar max_position = Scalar(1e6);    ///< |p_i| [m]
   Scalar max_velocity = Scalar(1e3);    ///< |v_i| [m/s]
   Scalar max_rate = Scalar(100);        ///< |ω_i| [rad/s]
+  Scalar max_force = Scalar(1e3);       ///< |f_ext,i| of the estimate [N]
+  Scalar max_ext_torque = Scalar(1e2);  ///< |η_ext,i| of the estimate [N·m]
 
   // Covariance health: variance caps after prediction (σ_max²) and floors after update.
   Scalar cap_force = Scalar(1e4);    ///< [N²]
@@ -185,7 +207,10 @@ struct DisturbanceFilterConfig {
   Scalar cap_att = Scalar(25);       ///< [rad²]
   Scalar cap_rate = Scalar(1e4);     ///< [(rad/s)²]
   Scalar variance_floor = Scalar(1e-12);  ///< all states
-  PdCheck pd_check = PdCheck::kAfterPredict;
+  /// Where positive definiteness is verified by a Cholesky factorisation: kAfterUpdate (the
+  /// default) checks once per step, after all groups of update(z); kAfterPredict after each
+  /// prediction; kAlways both. A covariance found not PD is repaired (kNotPositiveDefinite).
+  PdCheck pd_check = PdCheck::kAfterUpdate;
 
   // Unscented transform of the UKF (see gust/estimation/ukf.hpp).
   Scalar ukf_alpha = Scalar(1);
@@ -220,6 +245,8 @@ struct DisturbanceFilterConfig {
     v.positive("max_position", static_cast<double>(max_position));
     v.positive("max_velocity", static_cast<double>(max_velocity));
     v.positive("max_rate", static_cast<double>(max_rate));
+    v.positive("max_force", static_cast<double>(max_force));
+    v.positive("max_ext_torque", static_cast<double>(max_ext_torque));
     v.positive("cap_force", static_cast<double>(cap_force));
     v.positive("cap_torque", static_cast<double>(cap_torque));
     v.positive("cap_pos", static_cast<double>(cap_pos));
@@ -258,7 +285,8 @@ struct DisturbanceFilterConfig {
     f.max_dt = max_dt;
     f.variance_floor.setConstant(variance_floor);
     f.variance_cap = variance_caps();
-    f.pd_check = pd_check;
+    // kAfterUpdate is done by the disturbance filters once per step, not per group.
+    f.pd_check = checks_after_predict(pd_check) ? PdCheck::kAfterPredict : PdCheck::kNever;
     return f;
   }
   /// Initial covariance for a start from measurement m (absent groups get init_sigma_unmeasured).
@@ -275,7 +303,33 @@ struct DisturbanceFilterConfig {
   }
 };
 
+/// The state domain of the disturbance models (see DisturbanceFilterConfig).
+template <typename Scalar>
+struct DisturbanceStateLimits {
+  Scalar position = Scalar(1e6), velocity = Scalar(1e3), rate = Scalar(100), force = Scalar(1e3),
+         torque = Scalar(1e2);
+  static DisturbanceStateLimits from_config(const DisturbanceFilterConfig<Scalar>& c) {
+    return {c.max_position, c.max_velocity, c.max_rate, c.max_force, c.max_ext_torque};
+  }
+};
+
 namespace detail {
+/// Clips v into [−limit, limit] component-wise; true if anything was clipped.
+template <class Derived, typename Scalar>
+bool clip(Eigen::MatrixBase<Derived>&& v, Scalar limit) noexcept {
+  bool clipped = false;
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (v(i) > limit) {
+      v(i) = limit;
+      clipped = true;
+    } else if (v(i) < -limit) {
+      v(i) = -limit;
+      clipped = true;
+    }
+  }
+  return clipped;
+}
+
 template <typename Scalar>
 Status check_components(const Vec3<Scalar>& z, MeasurementMask mask, Scalar max_abs) noexcept {
   for (int i = 0; i < 3; ++i) {
@@ -327,8 +381,7 @@ struct EulerAttitudeMeasurement {
   Vec3<Scalar> noise_variance() const { return variance; }
   Scalar gate_threshold() const { return gate; }
   Status check(const Vec3<Scalar>& z, MeasurementMask mask) const {
-    // Angles of any magnitude are wrapped; only the float range of fmod matters.
-    return detail::check_components(z, mask, Scalar(1e6));
+    return detail::check_components(z, mask, kMaxEulerAngle<Scalar>);
   }
 };
 

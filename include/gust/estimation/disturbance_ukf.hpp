@@ -52,6 +52,7 @@ struct DisturbanceUkfModel {
   Tangent q_density = Tangent::Constant(Scalar(1e-4));  ///< σ² per tangent coordinate, Q = q·dt
   Scalar max_thrust = Scalar(1e3);
   Scalar max_torque = Scalar(1e2);
+  DisturbanceStateLimits<Scalar> limits{};
 
   static DisturbanceUkfModel from_config(const DisturbanceFilterConfig<Scalar>& cfg) {
     DisturbanceUkfModel m;
@@ -59,6 +60,7 @@ struct DisturbanceUkfModel {
     m.q_density = cfg.process_noise_density();
     m.max_thrust = cfg.max_thrust;
     m.max_torque = cfg.max_torque;
+    m.limits = DisturbanceStateLimits<Scalar>::from_config(cfg);
     return m;
   }
 
@@ -72,7 +74,12 @@ struct DisturbanceUkfModel {
   static State pack(const Vec3<Scalar>& p, const Vec3<Scalar>& v, const Quat<Scalar>& q,
                     const Vec3<Scalar>& omega, const Vec3<Scalar>& f, const Vec3<Scalar>& eta) {
     State x;
-    x << p, v, q.coeffs(), omega, f, eta;
+    seg(x, dist_ukf_idx::pos) = p;
+    seg(x, dist_ukf_idx::vel) = v;
+    seg(x, dist_ukf_idx::quat) = q.coeffs();
+    seg(x, dist_ukf_idx::rate) = omega;
+    seg(x, dist_ukf_idx::force) = f;
+    seg(x, dist_ukf_idx::torque) = eta;
     return x;
   }
 
@@ -153,15 +160,25 @@ struct DisturbanceUkfModel {
       if (!(std::abs(u(i)) <= max_torque)) return Status::kInvalidArgument;
     return Status::kOk;
   }
+
+  /// Keeps the mean in its domain (the quaternion is kept unit by boxplus/transition).
+  bool saturate(State& x) const {
+    bool c = detail::clip(seg(x, dist_ukf_idx::pos), limits.position);
+    c |= detail::clip(seg(x, dist_ukf_idx::vel), limits.velocity);
+    c |= detail::clip(seg(x, dist_ukf_idx::rate), limits.rate);
+    c |= detail::clip(seg(x, dist_ukf_idx::force), limits.force);
+    c |= detail::clip(seg(x, dist_ukf_idx::torque), limits.torque);
+    return c;
+  }
 };
 
 /// The disturbance UKF with its measurement groups (a front end for gust::Ukf).
 template <typename Scalar = double>
 class DisturbanceUkf
-    : public detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::force.start,
-                                           dist_ukf_idx::torque.start> {
-  using Base = detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::force.start,
-                                             dist_ukf_idx::torque.start>;
+    : public detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::rate.start,
+                                           dist_ukf_idx::force.start, dist_ukf_idx::torque.start> {
+  using Base = detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::rate.start,
+                                             dist_ukf_idx::force.start, dist_ukf_idx::torque.start>;
 
  public:
   using typename Base::Config;
@@ -202,6 +219,8 @@ class DisturbanceUkf
   Status initialize(const Measurement& z) noexcept {
     const MeasurementMask m = z.mask;
     const MeasurementMask ab = dist_meas::group_bits(m, dist_meas::kAttitude);
+    const Status sa = z.check_attitude(ab);
+    if (sa != Status::kOk) return sa;
     const Quat<Scalar> q = ab != 0u ? z.quaternion() : Quat<Scalar>::Identity();
     const Status checks[4] = {pos_.check(z.p_W, dist_meas::group_bits(m, 0)),
                               vel_.check(z.v_W, dist_meas::group_bits(m, 1)), att_.check(q, ab),
@@ -221,13 +240,21 @@ class DisturbanceUkf
   /// Fuses the present groups of z; the attitude group is all-or-nothing (a rotation).
   Status update(const Measurement& z) noexcept {
     const MeasurementMask m = z.mask;
-    Status s = this->update_group(dist_meas::kPosition, pos_, z.p_W, dist_meas::group_bits(m, 0));
-    s = worst(s, this->update_group(dist_meas::kVelocity, vel_, z.v_W, dist_meas::group_bits(m, 1)));
+    Status s = this->update_group(dist_meas::kPosition, pos_, z.p_W, dist_meas::group_bits(m, 0), m);
+    s = worst(s, this->update_group(dist_meas::kVelocity, vel_, z.v_W, dist_meas::group_bits(m, 1), m));
     const MeasurementMask ab = dist_meas::group_bits(m, dist_meas::kAttitude);
-    if (ab != 0u) s = worst(s, this->update_group(dist_meas::kAttitude, att_, z.quaternion(), ab));
-    else this->update_group(dist_meas::kAttitude, att_, Quat<Scalar>::Identity(), 0u);
-    s = worst(s, this->update_group(dist_meas::kRate, rate_, z.omega_B, dist_meas::group_bits(m, 3)));
-    return s;
+    const Status sa = z.check_attitude(ab);
+    if (sa != Status::kOk) {
+      this->info_[dist_meas::kAttitude] = UpdateInfo<Scalar>{};
+      this->info_[dist_meas::kAttitude].status = sa;
+      s = worst(s, sa);
+    } else if (ab != 0u) {
+      s = worst(s, this->update_group(dist_meas::kAttitude, att_, z.quaternion(), ab, m));
+    } else {
+      this->update_group(dist_meas::kAttitude, att_, Quat<Scalar>::Identity(), 0u, m);
+    }
+    s = worst(s, this->update_group(dist_meas::kRate, rate_, z.omega_B, dist_meas::group_bits(m, 3), m));
+    return this->finish_update(s);
   }
 
   Status step(const Input& u, Scalar dt, const Measurement& z) noexcept {

@@ -52,7 +52,7 @@ class Ekf {
     x_ = x0;
     P_[cur_] = P;
     lower_only_ = false;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    Traits::finish(model_, x_, P_[cur_]);
     initialized_ = true;
     return Status::kOk;
   }
@@ -70,7 +70,7 @@ class Ekf {
 
   bool initialized() const noexcept { return initialized_; }
 
-  /// x ← f(x, u, dt), P ← F P Fᵀ + Q, variance caps, health check.
+  /// x ← f(x, u, dt), P ← cap(F P Fᵀ) + Q, health check.
   Status predict(const Input& u, Scalar dt) noexcept {
     if (!initialized_) return Status::kNotInitialized;
     if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
@@ -92,23 +92,23 @@ class Ekf {
       Covariance FP;
       FP.noalias() = F * P;
       Pn.noalias() = FP * F.transpose();
-      add_process_noise(x_, u, dt, Pn);
-      detail::symmetrize_in_place(Pn);
     }
+    // Caps before Q: scaling a large, strongly correlated block down to its cap also scales its
+    // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q).
     detail::apply_cap(Pn, config_.variance_cap);
+    add_process_noise(x_, u, dt, Pn);
     Status st = Status::kOk;
-    const bool healthy = config_.pd_check == PdCheck::kNever ? detail::diagonal_healthy(Pn)
-                                                             : detail::positive_definite(Pn);
-    if (!healthy) {
-      if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
+    if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
+    const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)
+                                                                : detail::diagonal_healthy(Pn);
+    if (!healthy) {  // nothing committed
       detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
       st = Status::kNotPositiveDefinite;
     }
     x_ = x_new;
     cur_ = 1 - cur_;
     lower_only_ = true;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
-    return st;
+    return worst(st, Traits::finish(model_, x_, P_[cur_]));
   }
 
   /// Measurement update with model `meas` and measurement z; components whose mask bit is
@@ -155,6 +155,26 @@ class Ekf {
     } else {
       F = numerical_jacobian([&](const State& s) { return model_.transition(s, u, dt); }, x);
     }
+  }
+
+  /// Resets part of the state: x ← x ⊞ δ with δ non-zero only at the tangent coordinates
+  /// idx, which are decorrelated from the rest and get the given variances.
+  template <std::size_t K>
+  Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
+                           const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    make_full();
+    return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
+  }
+
+  /// Cholesky check of the current covariance (for callers that run several updates per step
+  /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
+  Status check_covariance() noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    if (detail::positive_definite(P_[cur_])) return Status::kOk;
+    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+    lower_only_ = false;
+    return Status::kNotPositiveDefinite;
   }
 
   const State& state() const noexcept { return x_; }
@@ -274,13 +294,12 @@ class Ekf {
     detail::symmetrize_in_place(Pn);
     detail::apply_floor(Pn, config_.variance_floor);
     if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (config_.pd_check == PdCheck::kAlways && !detail::positive_definite(Pn)))
+        (checks_after_update(config_.pd_check) && !detail::positive_definite(Pn)))
       return Status::kNotPositiveDefinite;  // computed out of place: nothing committed
     x_ = Traits::plus(model_, x_, dx);
     cur_ = 1 - cur_;
     lower_only_ = false;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
-    return Status::kOk;
+    return Traits::finish(model_, x_, P_[cur_]);
   }
 
   Model model_;

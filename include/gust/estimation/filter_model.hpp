@@ -17,11 +17,13 @@
 // optional:
 //   void transition_jacobian(const State&, const Input&, Scalar dt, Covariance& F) const;   // ∂f/∂x (tangent)
 //   void predict_covariance(const State&, const Input&, Scalar dt, const Covariance& P,
-//                           Covariance& P_out) const;   // EKF hook: P_out = F P Fᵀ + Q, exploiting
-//                                 structure; only the lower triangle of P_out needs to be written
+//                           Covariance& P_out) const;   // EKF hook: P_out = F P Fᵀ (the filter
+//        caps it and adds Q), exploiting structure; only its lower triangle need be written
 //   State boxplus(const State& x, const Tangent& dx) const;      // x ⊞ dx   (both or neither;
 //   Tangent boxminus(const State& a, const State& b) const;      // a ⊟ b    default: + and −)
 //   Status check_input(const Input& u) const;          // domain check (NaN is always checked)
+//   bool saturate(State& x) const;    // clips the state into its domain, true if it did (the
+//        step then reports kSaturated); applied after every prediction and update
 //   void normalize(State& x, Covariance& P) const;      // canonical form after each step; may
 //        apply to P only a congruence D P Dᵀ with D diagonal (scaling rows and columns), which
 //        keeps a P whose strict upper triangle is stale valid
@@ -81,9 +83,17 @@ struct UpdateInfo {
 /// loss of definiteness one step later at the cost of one N×N Cholesky per step.
 enum class PdCheck : std::uint8_t {
   kNever,         ///< only finiteness and the diagonal are checked
-  kAfterPredict,  ///< Cholesky of the predicted covariance (default)
-  kAlways,        ///< also after every measurement update
+  kAfterPredict,  ///< Cholesky of the predicted covariance (default of the generic filters)
+  kAfterUpdate,   ///< Cholesky after every measurement update
+  kAlways,        ///< after the prediction and after every update
 };
+
+constexpr bool checks_after_predict(PdCheck c) noexcept {
+  return c == PdCheck::kAfterPredict || c == PdCheck::kAlways;
+}
+constexpr bool checks_after_update(PdCheck c) noexcept {
+  return c == PdCheck::kAfterUpdate || c == PdCheck::kAlways;
+}
 
 /// Covariance-health settings shared by Ekf and Ukf (N = tangent dimension).
 template <typename Scalar, int N>
@@ -214,6 +224,11 @@ struct ModelTraits {
   struct ci<T, std::void_t<decltype(std::declval<const T&>().check_input(
                    std::declval<const Input&>()))>> : std::true_type {};
   template <class T, class = void>
+  struct sat : std::false_type {};
+  template <class T>
+  struct sat<T, std::void_t<decltype(std::declval<const T&>().saturate(std::declval<State&>()))>>
+      : std::true_type {};
+  template <class T, class = void>
   struct nm : std::false_type {};
   template <class T>
   struct nm<T, std::void_t<decltype(std::declval<const T&>().normalize(
@@ -227,6 +242,7 @@ struct ModelTraits {
   static constexpr bool kHasManifold = bp<M>::value;
   static constexpr bool kHasInputCheck = ci<M>::value;
   static constexpr bool kHasNormalize = nm<M>::value;
+  static constexpr bool kHasSaturate = sat<M>::value;
   /// Number of tangent coordinates entering the transition nonlinearly (−1: not declared).
   static constexpr int kNonlinearDim = detail::nonlinear_dim_of<M>::value;
   static_assert(kHasDiagonalProcessNoise || kHasProcessNoise,
@@ -241,6 +257,18 @@ struct ModelTraits {
       (void)m;
       return x + dx;
     }
+  }
+  /// The model's post-step hooks: clip into the domain (kSaturated if it did), canonicalise.
+  static Status finish(const M& m, State& x, typename ModelTraits::Covariance& P) {
+    Status s = Status::kOk;
+    if constexpr (kHasSaturate) {
+      if (m.saturate(x)) s = Status::kSaturated;
+    }
+    if constexpr (kHasNormalize) m.normalize(x, P);
+    (void)m;
+    (void)x;
+    (void)P;
+    return s;
   }
   static Tangent minus(const M& m, const State& a, const State& b) {
     if constexpr (kHasManifold) {

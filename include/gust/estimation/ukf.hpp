@@ -159,7 +159,7 @@ class Ukf {
     x_ = x0;
     P_[cur_] = P;
     lower_only_ = false;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
+    Traits::finish(model_, x_, P_[cur_]);
     initialized_ = true;
     return Status::kOk;
   }
@@ -194,20 +194,19 @@ class Ukf {
     }
     if (st != Status::kOk) return st;
     Covariance& Pn = P_[1 - cur_];  // only its lower triangle is valid (see propagate_*)
+    detail::apply_cap(Pn, config_.variance_cap);  // before Q (see Ekf::predict)
     add_process_noise(x_, u, dt, Pn);
-    detail::apply_cap(Pn, config_.variance_cap);
-    const bool healthy = config_.pd_check == PdCheck::kNever ? detail::diagonal_healthy(Pn)
-                                                             : detail::positive_definite(Pn);
+    if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
+    const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)
+                                                                : detail::diagonal_healthy(Pn);
     if (!healthy) {
-      if (!Pn.allFinite()) return Status::kNanDetected;
       detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
       st = Status::kNotPositiveDefinite;
     }
     x_ = x_new;
     cur_ = 1 - cur_;
     lower_only_ = true;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
-    return st;
+    return worst(st, Traits::finish(model_, x_, P_[cur_]));
   }
 
   template <class Z>
@@ -236,6 +235,26 @@ class Ukf {
     if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
     make_full();
     return detail::selection_reset(model_, x_, P_[cur_], meas, nu, mask);
+  }
+
+  /// Resets part of the state: x ← x ⊞ δ with δ non-zero only at the tangent coordinates
+  /// idx, which are decorrelated from the rest and get the given variances.
+  template <std::size_t K>
+  Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
+                           const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    make_full();
+    return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
+  }
+
+  /// Cholesky check of the current covariance (for callers that run several updates per step
+  /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
+  Status check_covariance() noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    if (detail::positive_definite(P_[cur_])) return Status::kOk;
+    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+    lower_only_ = false;
+    return Status::kNotPositiveDefinite;
   }
 
   const State& state() const noexcept { return x_; }
@@ -446,13 +465,12 @@ class Ukf {
     detail::symmetrize_in_place(Pn);
     detail::apply_floor(Pn, config_.variance_floor);
     if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (config_.pd_check == PdCheck::kAlways && !detail::positive_definite(Pn)))
+        (checks_after_update(config_.pd_check) && !detail::positive_definite(Pn)))
       return Status::kNotPositiveDefinite;
     x_ = Traits::plus(model_, x_, dx);
     cur_ = 1 - cur_;
     lower_only_ = false;
-    if constexpr (Traits::kHasNormalize) model_.normalize(x_, P_[cur_]);
-    return Status::kOk;
+    return Traits::finish(model_, x_, P_[cur_]);
   }
 
   Model model_;

@@ -1,0 +1,42 @@
+// Every estimation type compiles for float (microcontrollers): explicit instantiation of the
+// class templates, and a short run of the member templates (update<Z>) in single precision.
+#include <catch2/catch.hpp>
+
+#include "gust/estimation/disturbance_ekf.hpp"
+#include "gust/estimation/disturbance_ukf.hpp"
+#include "gust/estimation/ekf.hpp"
+#include "gust/estimation/ukf.hpp"
+
+template class gust::Ekf<gust::DisturbanceEkfModel<float>>;
+template class gust::Ukf<gust::DisturbanceUkfModel<float>>;
+template class gust::DisturbanceEkf<float>;
+template class gust::DisturbanceUkf<float>;
+template class gust::detail::DisturbanceFilterBase<gust::Ekf<gust::DisturbanceEkfModel<float>>, 9, 12, 15>;
+template class gust::detail::DisturbanceFilterBase<gust::Ukf<gust::DisturbanceUkfModel<float>>, 10, 13, 16>;
+template struct gust::DisturbanceEkfModel<float>;
+template struct gust::DisturbanceUkfModel<float>;
+template struct gust::DisturbanceFilterConfig<float>;
+template struct gust::VehicleMeasurement<float>;
+template struct gust::UkfConfig<float, 18>;
+
+TEST_CASE("disturbance filters run in float", "[estimation][float]") {
+  gust::DisturbanceFilterConfig<float> cfg;
+  cfg.body.mass = 0.7f;
+  cfg.body.inertia = Eigen::Vector3f(0.007f, 0.0075f, 0.012f).asDiagonal();
+  cfg.variance_floor = 1e-10f;
+  gust::DisturbanceEkf<float> ekf(cfg);
+  gust::DisturbanceUkf<float> ukf(cfg);
+  const auto z = gust::VehicleMeasurement<float>::from_euler(Eigen::Vector3f(0, 0, 1), Eigen::Vector3f::Zero(),
+                                                             Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero());
+  REQUIRE(ekf.initialize(z) == gust::Status::kOk);
+  REQUIRE(ukf.initialize(z) == gust::Status::kOk);
+  // Hovering with 0.5 N less thrust than weight while the position stays put: f_ext_z = +0.5 N.
+  const auto u = gust::make_disturbance_input(0.7f * 9.81f - 0.5f, Eigen::Vector3f::Zero().eval());
+  for (int k = 0; k < 500; ++k) {
+    REQUIRE(ekf.step(u, 0.01f, z) == gust::Status::kOk);
+    REQUIRE(ukf.step(u, 0.01f, z) == gust::Status::kOk);
+  }
+  CHECK(ekf.force()(2) == Approx(0.5f).margin(0.02f));
+  CHECK(ukf.force()(2) == Approx(0.5f).margin(0.02f));
+  CHECK(ekf.wrench_estimate().valid);
+}
