@@ -12,7 +12,7 @@ target_compile_definitions(gust_test_helpers INTERFACE
   GUST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GUST_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-add_library(gust_catch_main OBJECT catch_main.cpp)
+add_library(gust_catch_main OBJECT catch_main.cpp helpers/alloc_counter.cpp)
 target_link_libraries(gust_catch_main PUBLIC Catch2::Catch2 gust::gust gust_project_options gust_test_helpers)
 
 

@@ -1,7 +1,6 @@
 // No heap allocation in predict/update: every hot path of the estimation stage runs under an
 // AllocGuard that counts global operator new. This is the one translation unit of
 // gust_tests_estimation that defines the counting operator new/delete.
-#define GUST_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "helpers/alloc_counter.hpp"
 
 #include <catch2/catch.hpp>

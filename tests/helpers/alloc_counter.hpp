@@ -1,19 +1,18 @@
-// Heap-allocation counter for "no allocation per step" tests. Every test executable that uses
-// it must replace the global operator new/delete in exactly ONE translation unit, by defining
-// GUST_TEST_ALLOC_COUNTER_DEFINE_OPERATORS before including this header there; all other TUs
-// just include it and use AllocationGuard:
+// Heap-allocation counter for "no allocation per step" tests. The counting replacement of every
+// global operator new/delete lives in tests/helpers/alloc_counter.cpp, which is compiled once
+// (with Catch2's main) into every test executable, so any test can simply write
 //     gust_test::AllocationGuard guard;
 //     controller.compute(in, &out);
 //     REQUIRE(guard.count() == 0);
-// Counting is global (any thread), so keep Catch2 macros outside the measured region.
-// counting_operators_installed() lets a test prove the replacement is linked in, so a guard
-// can never pass vacuously.
+// Counting is global (any thread): keep Catch2 macros outside the measured region. It sees
+// operator new (containers, strings, std::function, new-expressions), not std::malloc, which
+// Eigen uses for dynamic-size matrices; gust's hot paths use fixed-size Eigen types only.
+// counting_operators_installed() lets a test prove the replacement is linked in, so a guard can
+// never pass vacuously.
 #pragma once
 
 #include <atomic>
 #include <cstddef>
-#include <cstdlib>
-#include <new>
 
 namespace gust_test {
 
@@ -28,12 +27,12 @@ inline std::atomic<bool>& counting_installed_flag() noexcept {
 }
 }  // namespace detail
 
-/// Number of global operator new calls since program start (0 forever if not installed).
+/// Number of global operator new calls since program start.
 inline std::size_t allocation_count() noexcept {
   return detail::allocation_counter().load(std::memory_order_relaxed);
 }
 
-/// True once a replaced operator new has run in this process.
+/// True once the counting operator new has run in this process.
 inline bool counting_operators_installed() noexcept {
   return detail::counting_installed_flag().load(std::memory_order_relaxed);
 }
@@ -49,55 +48,3 @@ class AllocationGuard {
 };
 
 }  // namespace gust_test
-
-#ifdef GUST_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
-namespace gust_test {
-namespace detail {
-inline void* counted_malloc(std::size_t n, std::size_t align) noexcept {
-  allocation_counter().fetch_add(1, std::memory_order_relaxed);
-  counting_installed_flag().store(true, std::memory_order_relaxed);
-  if (n == 0) n = 1;
-  if (align <= alignof(std::max_align_t)) return std::malloc(n);
-  return std::aligned_alloc(align, (n + align - 1) / align * align);
-}
-inline void* counted_new(std::size_t n, std::size_t align) {
-  void* p = counted_malloc(n, align);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-}  // namespace detail
-}  // namespace gust_test
-
-void* operator new(std::size_t n) { return gust_test::detail::counted_new(n, 0); }
-void* operator new[](std::size_t n) { return gust_test::detail::counted_new(n, 0); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  return gust_test::detail::counted_malloc(n, 0);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  return gust_test::detail::counted_malloc(n, 0);
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-  return gust_test::detail::counted_new(n, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-  return gust_test::detail::counted_new(n, static_cast<std::size_t>(a));
-}
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  return gust_test::detail::counted_malloc(n, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  return gust_test::detail::counted_malloc(n, static_cast<std::size_t>(a));
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-#endif  // GUST_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
