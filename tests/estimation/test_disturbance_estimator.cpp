@@ -1,6 +1,6 @@
-// Tests of the autopilot front end (gust/estimation/disturbance_estimator.hpp) with a small
-// fake quad-X mixer standing in for gust's rotor maps and mixer: ESC commands + battery voltage
-// in, WrenchEstimate + health out; jittered timestamps, dropped frames (sub-stepped), a
+// Tests of the autopilot front end (gust/estimation/disturbance_estimator.hpp) on gust's rotor
+// maps and mixer (the 700 g preset): ESC commands or PWM + battery voltage in, WrenchEstimate +
+// health out; the filter input is the mixer's forward map of the commands; jittered timestamps, dropped frames (sub-stepped), a
 // repeated and a backwards timestamp, a NaN voltage (input held), an outage (re-initialised),
 // and a fault that clears when good data return. Both filters.
 #include <catch2/catch.hpp>
@@ -18,63 +18,48 @@
 
 namespace {
 
-// Quad X, rotor i at (±a/√2, ±a/√2), thrust f_i = k_f c_i² V / V0 along +z_B, drag reaction
-// torque ∓k_d f_i about z_B (counter-clockwise rotors push the airframe clockwise).
-struct FakeQuadMixer {
-  using Commands = Eigen::Vector4d;  // normalised ESC commands
-  struct Output {
-    double thrust;
-    Eigen::Vector3d torque_B;
-  };
-  double k_f = 6.0, k_d = 0.016, arm = 0.17, v0 = 11.1;
+// The paper's vehicle (gust's preset): its mixer closes the test's loop — the controller's
+// (T, η) is allocated to ESC commands at the present battery voltage, which the front end
+// maps back through the rotor maps.
+const gust::VehicleParams<double, 4>& vehicle() {
+  static const gust::VehicleParams<double, 4> v = gust::hummingbird_700g<double>();
+  return v;
+}
 
-  Eigen::Matrix4d allocation() const {
-    const double a = arm / std::sqrt(2.0);
-    const double x[4] = {a, -a, -a, a}, y[4] = {a, a, -a, -a};
-    const double spin[4] = {1, -1, 1, -1};  // +1: counter-clockwise
-    Eigen::Matrix4d M;
-    for (int i = 0; i < 4; ++i) M.col(i) << 1.0, y[i], -x[i], -spin[i] * k_d;
-    return M;
-  }
-  Output mix(const Commands& c, double voltage) const {
-    Eigen::Vector4d f;
-    for (int i = 0; i < 4; ++i) f(i) = k_f * c(i) * c(i) * voltage / v0;
-    const Eigen::Vector4d w = allocation() * f;
-    return {w(0), w.tail<3>()};
-  }
-  // The inverse, for the test's closed loop: commands that produce (T, η) at this voltage.
-  Commands commands_for(double thrust, const Eigen::Vector3d& eta, double voltage) const {
-    Eigen::Vector4d w;
-    w << thrust, eta;
-    const Eigen::Vector4d f = allocation().partialPivLu().solve(w);
-    Commands c;
-    for (int i = 0; i < 4; ++i) c(i) = std::sqrt(std::max(f(i), 0.0) * v0 / (k_f * voltage));
-    return c;
-  }
-};
+Eigen::Vector4d commands_for(const gust::Mixer<double, 4>& mixer, double thrust, const Eigen::Vector3d& eta,
+                             double voltage) {
+  Eigen::Vector4d w;
+  w << thrust, eta;
+  gust::Mixer<double, 4>::Allocation a;
+  mixer.allocate(w, voltage, a);
+  return a.command;
+}
 
-// The same mixer returning the filter input directly (the other accepted return type).
-struct VectorMixer : FakeQuadMixer {
-  gust::DisturbanceInput<double> mix(const Commands& c, double voltage) const {
-    const Output o = FakeQuadMixer::mix(c, voltage);
-    return gust::make_disturbance_input(o.thrust, o.torque_B);
-  }
-};
+// HoverSim with the preset's mass and inertia, so the filter's model matches the truth.
+gust_test::HoverSim make_sim(unsigned seed) {
+  gust_test::HoverSim sim(seed);
+  gust::RigidBody<double>::Params p;
+  p.mass = vehicle().mass;
+  p.inertia = vehicle().inertia;
+  sim.body = gust::RigidBody<double>(p);
+  sim.control();
+  return sim;
+}
 
 gust::DisturbanceFilterConfig<double> filter_config() {
   gust::DisturbanceFilterConfig<double> c;
-  c.body = gust_test::HoverSim::params();
   c.gate_pos = c.gate_vel = c.gate_att = c.gate_rate = 16.27;  // χ²₃ 99.9 %
   return c;
 }
 
 template <class Filter>
 void closed_loop() {
-  using Estimator = gust::DisturbanceEstimator<Filter, FakeQuadMixer>;
-  Estimator est(Filter(filter_config()), FakeQuadMixer{});
-  gust_test::HoverSim sim(21);
+  using Estimator = gust::DisturbanceEstimator<Filter, 4>;
+  Estimator est(vehicle(), filter_config());
+  gust_test::HoverSim sim = make_sim(21);
   gust_test::Rng rng(22);
-  const FakeQuadMixer mixer;
+  const gust::Mixer<double, 4>& mixer = est.mixer();
+  CHECK(est.filter().config().body.mass == vehicle().mass);
   double t = 0, voltage = 12.4;
   CHECK(est.health() == gust::EstimatorHealth::kUninitialized);
   CHECK_FALSE(est.estimate().valid);
@@ -92,7 +77,7 @@ void closed_loop() {
     voltage -= 2e-4;  // the battery drains; the mixer's voltage term follows
     // The sim's controller has just computed the (T, η) it applies during the next interval;
     // the autopilot sends the ESC commands for them now.
-    const auto cmd_next = mixer.commands_for(sim.thrust, sim.eta_prop, voltage);
+    const auto cmd_next = commands_for(mixer, sim.thrust, sim.eta_prop, voltage);
     double v_in = voltage;
     if (k == 1200) v_in = std::numeric_limits<double>::quiet_NaN();  // a bad ADC reading
     gust::Status s;
@@ -102,7 +87,7 @@ void closed_loop() {
         sim.step(0.01);
         t += 0.01;
       }
-      s = est.step(t, mixer.commands_for(sim.thrust, sim.eta_prop, voltage), voltage, sim.measure());
+      s = est.step(t, commands_for(mixer, sim.thrust, sim.eta_prop, voltage), voltage, sim.measure());
       CHECK(s == gust::Status::kFallback);
       saw_reinit = true;
       continue;
@@ -152,16 +137,23 @@ TEST_CASE("front end with the UKF", "[estimation][frontend]") { closed_loop<gust
 TEST_CASE("front end reports a fault and recovers when good data return", "[estimation][frontend]") {
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.fault_after = 10;
-  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, VectorMixer> est(
-      gust::DisturbanceEkf<double>(filter_config()), VectorMixer{}, ec);
-  gust_test::HoverSim sim(23);
-  const VectorMixer mixer;
+  // No gates here: a rare gated outlier would be a (correctly reported) non-ok step.
+  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(
+      gust::DisturbanceEkf<double>(gust::filter_config_for(vehicle())), gust::Mixer<double, 4>(vehicle()), ec);
+  gust_test::HoverSim sim = make_sim(23);
+  const gust::Mixer<double, 4>& mixer = est.mixer();
+  // PWM pulse widths, as an autopilot's actuator outputs.
+  const auto pwm_for = [&](double thrust, const Eigen::Vector3d& eta, double voltage) {
+    Eigen::Vector4d c = commands_for(mixer, thrust, eta, voltage);
+    for (int i = 0; i < 4; ++i) c(i) = gust::pwm_from_command(c(i), vehicle().pwm);
+    return c;
+  };
   double t = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int k = 0; k < 400; ++k) {
     sim.step(0.01);
     t += 0.01;
-    REQUIRE(is_ok(est.step(t, mixer.commands_for(sim.thrust, sim.eta_prop, 12.0), 12.0, sim.measure())));
+    REQUIRE(is_ok(est.step_pwm(t, pwm_for(sim.thrust, sim.eta_prop, 12.0), 12.0, sim.measure())));
   }
   REQUIRE(est.health() == gust::EstimatorHealth::kHealthy);
   // The state estimator sends NaN and the voltage sensor fails: after fault_after steps, kFault.
@@ -170,14 +162,14 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
   for (int k = 0; k < 15; ++k) {
     sim.step(0.01);
     t += 0.01;
-    CHECK_FALSE(is_ok(est.step(t, mixer.commands_for(sim.thrust, sim.eta_prop, 12.0), nan, bad)));
+    CHECK_FALSE(is_ok(est.step_pwm(t, pwm_for(sim.thrust, sim.eta_prop, 12.0), nan, bad)));
   }
   CHECK(est.health() == gust::EstimatorHealth::kFault);
   CHECK_FALSE(est.estimate().valid);
   for (int k = 0; k < 300; ++k) {
     sim.step(0.01);
     t += 0.01;
-    est.step(t, mixer.commands_for(sim.thrust, sim.eta_prop, 12.0), 12.0, sim.measure());
+    est.step_pwm(t, pwm_for(sim.thrust, sim.eta_prop, 12.0), 12.0, sim.measure());
   }
   CHECK(est.health() == gust::EstimatorHealth::kHealthy);
   CHECK(est.estimate().valid);
@@ -189,10 +181,38 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
 TEST_CASE("front end configuration is validated", "[estimation][frontend][config]") {
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.max_step = 1.0;  // above the filter's max_dt (0.5 s)
-  CHECK_THROWS_WITH((gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, FakeQuadMixer>(
-                        gust::DisturbanceUkf<double>(filter_config()), FakeQuadMixer{}, ec)),
+  CHECK_THROWS_WITH((gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4>(vehicle(), filter_config(), ec)),
                     Catch::Contains("max_step"));
   ec = {};
   ec.fault_after = 0;
   CHECK(ec.validate().message().find("fault_after") != std::string::npos);
+  ec = {};
+  ec.min_voltage_ratio = 2.0;
+  CHECK(ec.validate().message().find("min_voltage_ratio") != std::string::npos);
+}
+
+TEST_CASE("front end input is the mixer's forward map of the ESC commands", "[estimation][frontend]") {
+  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(vehicle(), filter_config());
+  gust_test::HoverSim sim = make_sim(5);
+  const Eigen::Vector4d cmd(0.52, 0.55, 0.50, 0.53);
+  const double voltage = 11.4;
+  REQUIRE(est.step(0.0, cmd, voltage, sim.measure()) == gust::Status::kOk);
+  gust::Mixer<double, 4>::Mix m;
+  REQUIRE(est.mixer().mix(cmd, voltage, m) == gust::Status::kOk);
+  CHECK(est.held_input() == m.wrench);
+  // At the same commands a lower voltage gives less thrust (paper §II-B, Fig. 4).
+  REQUIRE(est.step(0.01, cmd, 10.8, sim.measure()) == gust::Status::kOk);
+  CHECK(est.held_input()(0) < m.wrench(0));
+  const Eigen::Vector4d held = est.held_input();
+  // A voltage reading outside the accepted band (a sensor fault) is not used: the input is held.
+  est.step(0.02, cmd, 3.0, sim.measure());
+  CHECK(est.last_mix_status() == gust::Status::kInvalidArgument);
+  CHECK(est.held_input() == held);
+  CHECK(est.step(0.03, cmd, 11.0, sim.measure()) == gust::Status::kFallback);  // predicted on the held input
+  CHECK(est.last_mix_status() == gust::Status::kOk);
+  // Commands beyond the ESC range are clipped by the mixer (reported, and used clipped).
+  est.step(0.04, Eigen::Vector4d(1.3, 0.5, 0.5, 0.5), 11.0, sim.measure());
+  CHECK(est.last_mix_status() == gust::Status::kSaturated);
+  REQUIRE(est.mixer().mix(Eigen::Vector4d(1.0, 0.5, 0.5, 0.5), 11.0, m) == gust::Status::kOk);
+  CHECK(est.held_input().isApprox(m.wrench));
 }

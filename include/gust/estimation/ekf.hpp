@@ -70,7 +70,7 @@ class Ekf {
 
   bool initialized() const noexcept { return initialized_; }
 
-  /// x ← f(x, u, dt), P ← cap(F P Fᵀ) + Q, health check.
+  /// x ← f(x, u, dt), P ← cap(cap(F P Fᵀ) + Q), health check.
   Status predict(const Input& u, Scalar dt) noexcept {
     if (!initialized_) return Status::kNotInitialized;
     if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
@@ -94,9 +94,12 @@ class Ekf {
       Pn.noalias() = FP * F.transpose();
     }
     // Caps before Q: scaling a large, strongly correlated block down to its cap also scales its
-    // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q).
+    // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q). The second
+    // pass keeps the cap exact (a diagonal congruence, so it cannot break definiteness; it only
+    // acts on coordinates that Q lifted above their cap).
     detail::apply_cap(Pn, config_.variance_cap);
     add_process_noise(x_, u, dt, Pn);
+    detail::apply_cap(Pn, config_.variance_cap);
     Status st = Status::kOk;
     if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
     const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)

@@ -196,6 +196,7 @@ class Ukf {
     Covariance& Pn = P_[1 - cur_];  // only its lower triangle is valid (see propagate_*)
     detail::apply_cap(Pn, config_.variance_cap);  // before Q (see Ekf::predict)
     add_process_noise(x_, u, dt, Pn);
+    detail::apply_cap(Pn, config_.variance_cap);
     if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
     const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)
                                                                 : detail::diagonal_healthy(Pn);
