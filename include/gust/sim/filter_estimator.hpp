@@ -1,0 +1,183 @@
+// gust's disturbance filters (DisturbanceEkf / DisturbanceUkf, paper §III) as the scenario
+// runner's EstimatorAdapter: the simulator's state-estimator output (mocap or GPS grade), its
+// ESC commands and the measured battery voltage go through the autopilot front end
+// (gust/estimation/disturbance_estimator.hpp) exactly as on the vehicle.
+//
+// Timing: the state-estimator output is valid for z.t = t − latency. The adapter keeps the
+// recent (t, commands, voltage) it was given and steps the front end at z.t with the commands
+// that were being applied at z.t, so input and measurement refer to the same instant (what a
+// companion computer does with time-stamped actuator outputs). A measurement already fused
+// (no new sensor sample since the last call) is skipped.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "gust/core/status.hpp"
+#include "gust/estimation/disturbance_ekf.hpp"
+#include "gust/estimation/disturbance_estimator.hpp"
+#include "gust/estimation/disturbance_ukf.hpp"
+#include "gust/sim/metrics.hpp"
+#include "gust/sim/scenario.hpp"
+#include "gust/sim/sensors.hpp"
+
+namespace gust::sim {
+
+/// The filters' measurement noise set from a state-estimator output model: per group, the
+/// white noise plus the Gauss–Markov drift in quadrature (the drift is slow, but a filter that
+/// ignores it is over-confident and reads the wander as a disturbance), the gyro's bias added
+/// in quadrature the same way. Floors keep R well-conditioned for a perfect sensor.
+inline DisturbanceFilterConfig<double> tuning_for(const StateSensorParams& s,
+                                                  DisturbanceFilterConfig<double> base = {}) {
+  const auto q = [](double a, double b, double floor) { return std::max(std::sqrt(a * a + b * b), floor); };
+  base.meas_sigma_pos.setConstant(q(s.pos_white, s.pos_drift, 1e-4));
+  base.meas_sigma_vel.setConstant(q(s.vel_white, s.vel_drift, 1e-3));
+  base.meas_sigma_att.setConstant(q(s.att_white, s.att_drift, 1e-4));
+  base.meas_sigma_rate.setConstant(q(s.gyro_white, s.gyro_bias, 1e-4));
+  return base;
+}
+
+/// Filter: DisturbanceEkf<double> or DisturbanceUkf<double>.
+template <class Filter>
+class FilterEstimator final : public EstimatorAdapter<4> {
+ public:
+  using FrontEnd = DisturbanceEstimator<Filter, 4>;
+  using Commands = Eigen::Matrix<double, 4, 1>;
+
+  FilterEstimator(std::string name, const VehicleParams<double, 4>& vehicle,
+                  const DisturbanceFilterConfig<double>& tuning,
+                  const DisturbanceEstimatorConfig<double>& front_end = {})
+      : name_(std::move(name)), est_(vehicle, tuning, front_end) {}
+
+  const char* name() const noexcept override { return name_.c_str(); }
+  void reset() override {
+    est_.reset();
+    count_ = 0;
+    last_z_t_ = -1e300;
+  }
+
+  Status update(double t, const StateMeasurement& z, const Commands& esc_commands, double voltage) override {
+    history_[count_ % kHistory] = {t, esc_commands, voltage};
+    ++count_;
+    if (!(z.t > last_z_t_)) return est_.filter().initialized() ? Status::kOk : Status::kNotInitialized;
+    last_z_t_ = z.t;
+    const Sample& in = at(z.t);
+    const VehicleMeasurement<double> m =
+        Filter::kAttitudeForm == AttitudeForm::kQuaternion
+            ? VehicleMeasurement<double>::from_quaternion(z.state.p_W, z.state.v_W, z.state.q_W_B, z.state.omega_B)
+            : VehicleMeasurement<double>::from_euler(z.state.p_W, z.state.v_W, euler_from_quaternion(z.state.q_W_B),
+                                                     z.state.omega_B);
+    const Status s = est_.step(z.t, in.commands, in.voltage, m);
+    if (inputs_ != nullptr) record(z.t, m);
+    return s;
+  }
+
+  /// Writes every fused step as a CSV row to `os` (nullptr: off): the closed-loop input
+  /// sequence gust_bench_estimation replays. Columns (header written here):
+  ///   t, T, eta_x, eta_y, eta_z  — the filter input u = mixer(commands, voltage) held from t
+  ///   p_x..p_z, v_x..v_z, roll, pitch, yaw, omega_x..omega_z — the measurement fused at t.
+  void record_inputs(std::ostream* os) {
+    inputs_ = os;
+    if (os != nullptr) *os << "t,T,eta_x,eta_y,eta_z,p_x,p_y,p_z,v_x,v_y,v_z,roll,pitch,yaw,omega_x,omega_y,omega_z\n";
+  }
+
+  WrenchEstimate<double> estimate() const override { return est_.estimate(); }
+
+  const FrontEnd& front_end() const noexcept { return est_; }
+  FrontEnd& front_end() noexcept { return est_; }
+
+ private:
+  struct Sample {
+    double t = 0.0;
+    Commands commands = Commands::Zero();
+    double voltage = 0.0;
+  };
+  static constexpr int kHistory = 64;
+
+  /// The newest recorded input at or before time t (the oldest kept if none).
+  const Sample& at(double t) const {
+    const long newest = static_cast<long>(count_) - 1;
+    const long oldest = count_ > kHistory ? static_cast<long>(count_ - kHistory) : 0;
+    for (long k = newest; k > oldest; --k)
+      if (history_[static_cast<std::size_t>(k % kHistory)].t <= t + 1e-9) return history_[static_cast<std::size_t>(k % kHistory)];
+    return history_[static_cast<std::size_t>(oldest % kHistory)];
+  }
+
+  void record(double t, const VehicleMeasurement<double>& m) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.6f", t);
+    *inputs_ << buf;
+    const Eigen::Vector3d rpy = m.euler();
+    const auto put = [&](double v) {
+      std::snprintf(buf, sizeof buf, ",%.10g", v);
+      *inputs_ << buf;
+    };
+    for (int i = 0; i < 4; ++i) put(est_.held_input()(i));
+    for (int i = 0; i < 3; ++i) put(m.p_W(i));
+    for (int i = 0; i < 3; ++i) put(m.v_W(i));
+    for (int i = 0; i < 3; ++i) put(rpy(i));
+    for (int i = 0; i < 3; ++i) put(m.omega_B(i));
+    *inputs_ << '\n';
+  }
+
+  std::string name_;
+  FrontEnd est_;
+  std::ostream* inputs_ = nullptr;
+  std::array<Sample, kHistory> history_{};
+  std::size_t count_ = 0;
+  double last_z_t_ = -1e300;
+};
+
+/// Figures of a disturbance step (paper Fig. 6): per axis, the t90 rise time of the force and
+/// torque estimates after t_step (NaN for an axis whose truth changes by less than min_change)
+/// and their steady-state spread over [t_step + steady_from, end].
+struct DisturbanceStepFigures {
+  Eigen::Vector3d force_t90 = Eigen::Vector3d::Constant(NAN), torque_t90 = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d force_sigma = Eigen::Vector3d::Constant(NAN), torque_sigma = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d force_error = Eigen::Vector3d::Constant(NAN), torque_error = Eigen::Vector3d::Constant(NAN);
+  /// The slowest axis that steps (NaN if none does).
+  double force_t90_max() const { return max_finite(force_t90); }
+  double torque_t90_max() const { return max_finite(torque_t90); }
+  static double max_finite(const Eigen::Vector3d& v) {
+    double m = NAN;
+    for (int i = 0; i < 3; ++i)
+      if (std::isfinite(v(i))) m = std::isfinite(m) ? std::max(m, v(i)) : v(i);
+    return m;
+  }
+};
+
+template <int N>
+DisturbanceStepFigures disturbance_step_figures(const std::vector<TraceRow<N>>& trace, double t_step,
+                                                double steady_from, double min_force_change = 0.05,
+                                                double min_torque_change = 0.005) {
+  DisturbanceStepFigures f;
+  for (int i = 0; i < 3; ++i) {
+    const auto fe = [i](const TraceRow<N>& r) { return r.estimate.force_W(i); };
+    const auto ft = [i](const TraceRow<N>& r) { return r.f_ext_true(i); };
+    const auto te = [i](const TraceRow<N>& r) { return r.estimate.torque_B(i); };
+    const auto tt = [i](const TraceRow<N>& r) { return r.eta_ext_true(i); };
+    const EstimateStepFigures a = estimate_step_figures<N>(trace, t_step, steady_from, fe, ft);
+    const EstimateStepFigures b = estimate_step_figures<N>(trace, t_step, steady_from, te, tt);
+    double before_f = 0, after_f = 0, before_t = 0, after_t = 0;
+    for (const auto& r : trace) {
+      if (r.t < t_step) before_f = r.f_ext_true(i), before_t = r.eta_ext_true(i);
+      after_f = r.f_ext_true(i), after_t = r.eta_ext_true(i);
+    }
+    if (std::abs(after_f - before_f) >= min_force_change) f.force_t90(i) = a.t90;
+    if (std::abs(after_t - before_t) >= min_torque_change) f.torque_t90(i) = b.t90;
+    f.force_sigma(i) = a.sigma, f.force_error(i) = a.final_error;
+    f.torque_sigma(i) = b.sigma, f.torque_error(i) = b.final_error;
+  }
+  return f;
+}
+
+using EkfEstimator = FilterEstimator<DisturbanceEkf<double>>;
+using UkfEstimator = FilterEstimator<DisturbanceUkf<double>>;
+
+}  // namespace gust::sim
