@@ -38,3 +38,8 @@ target_link_libraries(gust_sim PRIVATE gust::gust gust_project_options)
 add_executable(gust_demo gust_demo.cpp)
 target_include_directories(gust_demo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gust_demo PRIVATE gust::gust gust_project_options)
+
+# The paper's weight-drop experiment: EKF/UKF force and torque estimates vs truth (CSV + SVG).
+add_executable(gust_weight_drop gust_weight_drop.cpp)
+target_include_directories(gust_weight_drop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gust_weight_drop PRIVATE gust::gust gust_project_options)

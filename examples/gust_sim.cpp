@@ -18,7 +18,7 @@
 namespace {
 void usage(std::FILE* to) {
   std::fprintf(to,
-               "usage: gust_sim [--scenario NAME] [--controller pid] [--estimator none|oracle]\n"
+               "usage: gust_sim [--scenario NAME] [--controller pid] [--estimator none|oracle|ekf|ukf]\n"
                "                [--no-feedforward] [--sensor mocap|gps|perfect] [--seed N]\n"
                "                [--out FILE.csv] [--plot FILE.svg] [--list]\n");
 }
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("unknown sensor '" + sensor + "' (one of: mocap, gps, perfect)");
     const auto scenario = gust::sim::scenario_by_name(scenario_name, sp);
     auto ctrl = gust_examples::make_controller(controller, feedforward);
-    auto est = gust_examples::make_estimator(estimator);
+    auto est = gust_examples::make_estimator(estimator, sp, scenario.sim.vehicle);
     std::ofstream csv;
     gust::sim::RunOptions opt;
     opt.seed = seed;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gust/control/pid.hpp"
+#include "gust/sim/filter_estimator.hpp"
 #include "gust/sim/scenario.hpp"
 
 namespace gust_examples {
@@ -23,10 +24,23 @@ inline std::unique_ptr<gust::PositionController<double>> make_controller(const s
   throw std::invalid_argument("unknown controller '" + name + "' (one of: pid)");
 }
 
-inline std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_estimator(const std::string& name) {
+/// The disturbance filters' tuning for a state-estimator grade: measurement noise from the
+/// sensor model, σ_f / σ_η the library defaults (docs/estimation.md, "Tuning").
+inline gust::DisturbanceFilterConfig<double> estimator_tuning(
+    const gust::sim::StateSensorParams& sensor = gust::sim::StateSensorParams::mocap()) {
+  return gust::sim::tuning_for(sensor);
+}
+
+/// "ekf" / "ukf": gust's filters through the autopilot front end, same noise settings, run at
+/// the scenario's estimator rate (100 Hz by default).
+inline std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_estimator(
+    const std::string& name, const gust::sim::StateSensorParams& sensor = gust::sim::StateSensorParams::mocap(),
+    const gust::VehicleParams<double, 4>& vehicle = gust::hummingbird_700g<double>()) {
   if (name == "none") return nullptr;
   if (name == "oracle") return std::make_unique<gust::sim::OracleEstimator<4>>();
-  throw std::invalid_argument("unknown estimator '" + name + "' (one of: none, oracle)");
+  if (name == "ekf") return std::make_unique<gust::sim::EkfEstimator>("ekf", vehicle, estimator_tuning(sensor));
+  if (name == "ukf") return std::make_unique<gust::sim::UkfEstimator>("ukf", vehicle, estimator_tuning(sensor));
+  throw std::invalid_argument("unknown estimator '" + name + "' (one of: none, oracle, ekf, ukf)");
 }
 
 /// The controller/estimator combinations gust_demo compares (the rows of the paper's Table I
@@ -39,6 +53,8 @@ inline std::vector<DemoVariant> demo_variants() {
   return {
       {"PID (baseline)", "pid", "none", false},
       {"PID + comp (oracle)", "pid", "oracle", true},
+      {"PID + comp (EKF)", "pid", "ekf", true},
+      {"PID + comp (UKF)", "pid", "ukf", true},
   };
 }
 

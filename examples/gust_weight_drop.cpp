@@ -1,0 +1,140 @@
+// gust_weight_drop: the paper's weight-drop experiment (§V-C, Fig. 6–7) in gust's simulator.
+// The 700 g quadrotor hovers with a 0.1 kg payload on its front-right foot, which is cut at
+// t = 10 s; gust's disturbance EKF (or UKF), fed through the autopilot front end with the ESC
+// commands, the measured battery voltage and the state estimator's output, estimates the
+// external force and torque. Writes the run's CSV and an SVG plot of estimate vs truth, prints
+// the t90 rise times and steady-state σ, and can record the closed-loop filter inputs for
+// gust_bench_estimation.
+//
+//   gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps] [--rate HZ] [--feedforward]
+//                    [--sigma-force S] [--sigma-torque S] [--seed N]
+//                    [--out run.csv] [--plot run.svg] [--inputs inputs.csv]
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "common/setup.hpp"
+#include "common/svg_plot.hpp"
+#include "gust/sim/filter_estimator.hpp"
+#include "gust/sim/scenarios.hpp"
+
+namespace {
+void usage(std::FILE* to) {
+  std::fprintf(to,
+               "usage: gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps] [--rate HZ] [--feedforward]\n"
+               "                        [--sigma-force S] [--sigma-torque S] [--seed N]\n"
+               "                        [--out FILE.csv] [--plot FILE.svg] [--inputs FILE.csv]\n");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string filter = "ekf", sensor = "mocap", out = "weight_drop.csv", plot = "weight_drop.svg", inputs;
+  double rate = 100.0, sigma_force = NAN, sigma_torque = NAN;
+  bool feedforward = false;
+  unsigned long long seed = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "gust_weight_drop: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--filter") filter = value();
+    else if (a == "--sensor") sensor = value();
+    else if (a == "--rate") rate = std::atof(value().c_str());
+    else if (a == "--sigma-force") sigma_force = std::atof(value().c_str());
+    else if (a == "--sigma-torque") sigma_torque = std::atof(value().c_str());
+    else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (a == "--out") out = value();
+    else if (a == "--plot") plot = value();
+    else if (a == "--inputs") inputs = value();
+    else if (a == "--feedforward") feedforward = true;
+    else if (a == "--help" || a == "-h") {
+      usage(stdout);
+      return 0;
+    } else {
+      std::fprintf(stderr, "gust_weight_drop: unknown argument '%s'\n", a.c_str());
+      usage(stderr);
+      return 2;
+    }
+  }
+  try {
+    if (filter != "ekf" && filter != "ukf") throw std::invalid_argument("--filter must be ekf or ukf");
+    if (sensor != "mocap" && sensor != "gps") throw std::invalid_argument("--sensor must be mocap or gps");
+    const gust::sim::StateSensorParams sp =
+        sensor == "gps" ? gust::sim::StateSensorParams::gps() : gust::sim::StateSensorParams::mocap();
+    constexpr double t_cut = 10.0;
+    auto scenario = gust::sim::weight_drop_scenario(sp, t_cut, 16.0);
+    scenario.estimator_rate_hz = rate;
+    auto tuning = gust_examples::estimator_tuning(sp);
+    if (std::isfinite(sigma_force)) tuning.sigma_force = sigma_force;
+    if (std::isfinite(sigma_torque)) tuning.sigma_torque = sigma_torque;
+    std::unique_ptr<gust::sim::EstimatorAdapter<4>> est;
+    if (filter == "ekf") est = std::make_unique<gust::sim::EkfEstimator>("ekf", scenario.sim.vehicle, tuning);
+    else est = std::make_unique<gust::sim::UkfEstimator>("ukf", scenario.sim.vehicle, tuning);
+    std::ofstream inputs_csv;
+    if (!inputs.empty()) {
+      inputs_csv.open(inputs);
+      if (!inputs_csv) throw std::runtime_error("cannot write " + inputs);
+      if (auto* e = dynamic_cast<gust::sim::EkfEstimator*>(est.get())) e->record_inputs(&inputs_csv);
+      if (auto* u = dynamic_cast<gust::sim::UkfEstimator*>(est.get())) u->record_inputs(&inputs_csv);
+    }
+    auto ctrl = gust_examples::make_controller("pid", feedforward);
+    std::ofstream csv(out);
+    if (!csv) throw std::runtime_error("cannot write " + out);
+    gust::sim::RunOptions opt;
+    opt.seed = seed;
+    opt.csv = &csv;
+    const auto r = gust::sim::run_scenario<4>(scenario, *ctrl, est.get(), opt);
+    const auto f = gust::sim::disturbance_step_figures(r.trace, t_cut, 3.0);
+    std::printf("weight drop (0.1 kg cut at t = %.0f s), %s at %.0f Hz, %s-grade state, PID%s, seed %llu\n", t_cut,
+                filter.c_str(), rate, sensor.c_str(), feedforward ? " + compensation" : " (estimate not fed back)",
+                seed);
+    std::printf("  tuning: sigma_force %.3g N/sqrt(s), sigma_torque %.3g N m/sqrt(s)\n", tuning.sigma_force,
+                tuning.sigma_torque);
+    std::printf("  force  t90 [s]  x %.2f  y %.2f  z %.2f   (paper: 1.1 s)\n", f.force_t90(0), f.force_t90(1),
+                f.force_t90(2));
+    std::printf("  torque t90 [s]  x %.2f  y %.2f  z %.2f   (paper: 1.0 s)\n", f.torque_t90(0), f.torque_t90(1),
+                f.torque_t90(2));
+    std::printf("  steady state (t > %.0f s): force sigma [N] %.4f %.4f %.4f, mean error %.4f %.4f %.4f\n", t_cut + 3,
+                f.force_sigma(0), f.force_sigma(1), f.force_sigma(2), f.force_error(0), f.force_error(1),
+                f.force_error(2));
+    std::printf("                           torque sigma [N m] %.5f %.5f %.5f, mean error %.5f %.5f %.5f\n",
+                f.torque_sigma(0), f.torque_sigma(1), f.torque_sigma(2), f.torque_error(0), f.torque_error(1),
+                f.torque_error(2));
+    std::printf("  estimator non-ok calls %d; wrote %s\n", r.estimator_errors, out.c_str());
+    if (!inputs.empty()) std::printf("  wrote the filter inputs to %s\n", inputs.c_str());
+
+    gust_examples::SvgPlot fig("weight drop: " + filter + " at " + std::to_string(static_cast<int>(rate)) + " Hz, " +
+                               sensor + " — estimate (solid) vs truth (dashed)");
+    const char* axes = "xyz";
+    const char* colors[] = {"#1f77b4", "#2ca02c", "#d62728"};
+    // Panels are filled one at a time: add_panel may move the earlier ones.
+    for (int which = 0; which < 2; ++which) {
+      auto& panel = fig.add_panel(which == 0 ? "external force [N]" : "external torque [N m]");
+      for (int k = 0; k < 3; ++k) {
+        const std::string name = std::string(which == 0 ? "f_" : "eta_") + axes[k];
+        gust_examples::Series tr{name + " true", {}, {}, colors[k], true};
+        gust_examples::Series es{name + " est.", {}, {}, colors[k]};
+        for (const auto& row : r.trace) {
+          if (row.t < t_cut - 4.0) continue;
+          const double truth = which == 0 ? row.f_ext_true(k) : row.eta_ext_true(k);
+          const double e = which == 0 ? row.estimate.force_W(k) : row.estimate.torque_B(k);
+          tr.x.push_back(row.t), tr.y.push_back(truth);
+          es.x.push_back(row.t), es.y.push_back(row.estimate.valid ? e : NAN);
+        }
+        panel.series.push_back(tr), panel.series.push_back(es);
+      }
+    }
+    fig.write(plot);
+    std::printf("  wrote %s\n", plot.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gust_weight_drop: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
