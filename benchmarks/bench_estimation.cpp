@@ -1,7 +1,10 @@
 // Benchmark of one predict + update of gust's disturbance EKF and UKF (issue 4's speed bar).
 //
 // Input: a CSV of closed-loop data (columns t, T, eta_x, eta_y, eta_z, p(3), v(3), roll, pitch,
-// yaw, omega(3); a header line is skipped) or, by default, a built-in deterministic synthetic
+// yaw, omega(3); a header line is skipped): row k holds the filter input u = [T, η] applied from
+// t_k to t_{k+1} and the measurement fused at t_k. The simulator records one with
+// `gust_weight_drop --inputs FILE` (benchmarks/data/weight_drop_mocap_inputs.csv is such a
+// recording: the weight drop, mocap grade, EKF at 100 Hz, 16 s). Otherwise, by default, a built-in deterministic synthetic
 // sequence: a 0.7 kg quadrotor at 100 Hz hovering and flying manoeuvres under a PD position /
 // attitude controller, with external force and torque steps, and seeded measurement noise.
 //
@@ -212,7 +215,7 @@ int main(int argc, char** argv) {
   int repeats = 20;
   bool callgrind = false;
   double mass = 0.7;
-  Eigen::Vector3d inertia(0.007, 0.0075, 0.012);
+  Eigen::Vector3d inertia(0.007, 0.007, 0.012);  // gust::hummingbird_700g()
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
