@@ -7,12 +7,14 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <Eigen/Dense>
 
 #include "gust/estimation/disturbance_ekf.hpp"
 #include "gust/estimation/disturbance_estimator.hpp"
 #include "gust/estimation/disturbance_ukf.hpp"
+#include "helpers/alloc_counter.hpp"
 #include "helpers/hover_sim.hpp"
 #include "helpers/random.hpp"
 
@@ -215,4 +217,29 @@ TEST_CASE("front end input is the mixer's forward map of the ESC commands", "[es
   CHECK(est.last_mix_status() == gust::Status::kSaturated);
   REQUIRE(est.mixer().mix(Eigen::Vector4d(1.0, 0.5, 0.5, 0.5), 11.0, m) == gust::Status::kOk);
   CHECK(est.held_input().isApprox(m.wrench));
+}
+
+TEST_CASE("front end steps allocate nothing", "[estimation][frontend][alloc]") {
+  REQUIRE(gust_test::counting_operators_installed());
+  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> ekf(vehicle(), filter_config());
+  gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> ukf(vehicle(), filter_config());
+  gust_test::HoverSim sim = make_sim(9);
+  const Eigen::Vector4d cmd = commands_for(ekf.mixer(), sim.thrust, sim.eta_prop, 11.5);
+  std::vector<gust::VehicleMeasurement<double>> z;
+  for (int k = 0; k < 200; ++k) {
+    sim.step(0.01);
+    z.push_back(sim.measure());
+  }
+  std::size_t n = 0;
+  {
+    gust_test::AllocationGuard guard;
+    for (int k = 0; k < 200; ++k) {
+      ekf.step(0.01 * k, cmd, 11.5, z[static_cast<std::size_t>(k)]);
+      ukf.step_pwm(0.01 * k, Eigen::Vector4d::Constant(1500.0), 11.5, z[static_cast<std::size_t>(k)]);
+    }
+    ekf.step(5.0, cmd, 11.5, z[0]);  // an outage: re-initialisation
+    n = guard.count();
+  }
+  CHECK(n == 0);
+  CHECK(ekf.filter().initialized());
 }
