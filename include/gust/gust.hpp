@@ -11,6 +11,7 @@
 #include "gust/numerics.hpp"
 #include "gust/model/rigid_body.hpp"
 #include "gust/model/wrench_estimate.hpp"
+#include "gust/estimation.hpp"
 #include "gust/control.hpp"
 #include "gust/model/mixer.hpp"
 #include "gust/model/rotor_calibration.hpp"
