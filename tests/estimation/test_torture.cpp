@@ -229,10 +229,27 @@ void torture(long steps, unsigned seed, const char* name) {
 
 }  // namespace
 
+// Under AddressSanitizer/UBSan at -O1 (the CI sanitize job) 10⁶ steps of both filters take
+// ≈ 6 CPU-minutes (measured: EKF 147 s, UKF 239 s wall on a loaded 2-core machine), so that build
+// runs 1.5·10⁵ steps per filter in the default run (≈ 1 min) and the full 10⁶ in the hidden
+// [.soak] cases; every other build runs 10⁶ by default.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kDefaultTortureSteps = 150000;
+#else
+constexpr long kDefaultTortureSteps = 1000000;
+#endif
+
 TEST_CASE("torture: disturbance EKF, 1e6 hostile steps", "[estimation][torture]") {
-  torture<gust::DisturbanceEkf<double>>(1000000, 61, "ekf");
+  torture<gust::DisturbanceEkf<double>>(kDefaultTortureSteps, 61, "ekf");
 }
 
 TEST_CASE("torture: disturbance UKF, 1e6 hostile steps", "[estimation][torture]") {
+  torture<gust::DisturbanceUkf<double>>(kDefaultTortureSteps, 62, "ukf");
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+TEST_CASE("torture soak: both filters, 1e6 hostile steps under the sanitizers", "[estimation][torture][.soak]") {
+  torture<gust::DisturbanceEkf<double>>(1000000, 61, "ekf");
   torture<gust::DisturbanceUkf<double>>(1000000, 62, "ukf");
 }
+#endif
