@@ -1,0 +1,686 @@
+// Riccati-based primal-dual interior point method for the OCP-structured QP of problem.hpp,
+// the robust general solver: Mehrotra predictor-corrector (Mehrotra 1992) in the form HPIPM
+// uses for OCP QPs (Frison & Diehl 2020): every one-sided constraint y >= bound gets a slack
+// t = y - bound > 0 and a multiplier lam > 0; the Newton step on the perturbed KKT conditions
+// is an LQ problem whose Hessian gains the stage-local barrier weights w = lam / t (diagonal
+// on x and u, [C D]'diag(w)[C D] on the rows), solved by one Riccati factorization and two
+// sweeps per iteration (predictor and corrector share the factorization).
+//
+// The slacks s of soft rows are eliminated stage-locally before the recursion: for a soft side
+// with barrier weight w on y = +-r + s and weight w_s + Z on s, minimising over ds leaves the
+// weight w (w_s + Z) / (w + w_s + Z) on the row value r, and ds is recovered in closed form
+// after the sweep. Steps are computed in delta form (the new multipliers are never formed as
+// differences of barrier-weighted values, which would lose ~log10(w) digits near the solution),
+// and every iterate satisfies the dynamics, so the step's dynamics are homogeneous.
+//
+// Equality bounds (lb == ub on an input or a state, or on a hard row) are not split into two
+// inequalities, whose feasible set would have no interior: they are kept as equalities by a
+// proximal method of multipliers (the step's equation a'dz - dnu / rho = -(a'z - b)), which adds
+// the stage-local weight rho to the Newton system and converges to the exact equality.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "gust/core/status.hpp"
+#include "gust/mpc/qp/options.hpp"
+#include "gust/mpc/qp/problem.hpp"
+#include "gust/mpc/qp/riccati.hpp"
+#include "gust/mpc/qp/solution.hpp"
+
+#ifdef GUST_QP_DEBUG
+#include <cstdio>
+#endif
+
+namespace gust::mpc {
+
+namespace detail {
+
+/// Lower (index 0, y = v) and upper (index 1, y = -v) one-sided constraints on an M-vector.
+template <typename Scalar, int M>
+struct IpmSides {
+  Vec<Scalar, M> on[2];    ///< 1 for a present side (finite bound), 0 otherwise.
+  Vec<Scalar, M> bnd[2];   ///< Bound in y-coordinates: lb, -ub (0 when absent).
+  Vec<Scalar, M> t[2];     ///< Constraint slack, kept > 0 (1 when absent).
+  Vec<Scalar, M> lam[2];   ///< Multiplier, kept > 0 (0 when absent).
+  Vec<Scalar, M> w[2];     ///< lam / t.
+  Vec<Scalar, M> rp[2];    ///< Primal residual y - bnd - t.
+  Vec<Scalar, M> rc[2];    ///< Complementarity right-hand side of the current system.
+  Vec<Scalar, M> dt[2];
+  Vec<Scalar, M> dlam[2];
+  Vec<Scalar, M> dt_aff[2];
+  Vec<Scalar, M> dlam_aff[2];
+};
+
+template <typename Scalar, int NX, int NU, int NG>
+struct IpmStage {
+  IpmSides<Scalar, NU> cu;
+  IpmSides<Scalar, NX> cx;
+  IpmSides<Scalar, NG> cg;  ///< Row sides: y = +-(C x + D u) + s.
+  IpmSides<Scalar, NG> cs;  ///< Slack bounds s >= 0 of soft row sides.
+  Vec<Scalar, NX> x, pi;    ///< Current iterate.
+  Vec<Scalar, NU> u;
+  Vec<Scalar, NG> s[2];
+  Vec<Scalar, NG> ds[2];
+  Vec<Scalar, NG> row, drow;
+  Vec<Scalar, NU> rd_u;     ///< Stationarity residuals of the current iterate.
+  Vec<Scalar, NX> rd_x;
+  Vec<Scalar, NG> rd_s[2];
+  Vec<Scalar, NG> den[2];  ///< w + w_s + Z of soft sides.
+  Vec<Scalar, NG> qs[2];   ///< Right-hand side of the eliminated slack equation.
+  // Equality constraints (lb == ub on an input, a state or a hard row): mask, value, signed
+  // multiplier, its step, and the residual v - bound.
+  Vec<Scalar, NU> eq_u, beq_u, nu_u, dnu_u, c_u;
+  Vec<Scalar, NX> eq_x, beq_x, nu_x, dnu_x, c_x;
+  Vec<Scalar, NG> eq_g, beq_g, nu_g, dnu_g, c_g, rho_g;
+};
+
+}  // namespace detail
+
+template <typename Scalar, int NX, int NU, int NG>
+class InteriorPointQp {
+ public:
+  using Problem = OcpQp<Scalar, NX, NU, NG>;
+  using Solution = OcpQpSolution<Scalar, NX, NU, NG>;
+  using VecX = Vec<Scalar, NX>;
+
+  InteriorPointQp(int N, const QpOptions<Scalar>& options)
+      : n_(N), opt_(options), rk_(N), st_(static_cast<size_t>(N + 1)) {
+    rk_.set_max_regularizations(4);
+  }
+
+  void set_options(const QpOptions<Scalar>& options) noexcept { opt_ = options; }
+  std::size_t bytes() const noexcept {
+    return rk_.bytes() + st_.size() * sizeof(Stage) + sizeof(*this);
+  }
+
+  /// Solves from scratch, or from `guess` (primal and multipliers) when it is not null.
+  /// Returns kOk, kMaxIter, kInfeasible (primal infeasibility persists while multipliers
+  /// diverge or the steps stall), kNotPositiveDefinite, or kQpFailure (non-finite iterate).
+  /// The solution always holds the last finite iterate.
+  Status solve(const Problem& qp, const VecX& x0, Solution& sol, const Solution* guess) noexcept {
+    qp_ = &qp;
+    auto& stats = sol.stats;
+    stats = QpStats<Scalar>{};
+    stats.algorithm = QpAlgorithm::kInteriorPoint;
+    initialize(x0, guess);
+    Status status = Status::kMaxIter;
+    int stalled = 0;
+    int no_progress = 0;
+    Scalar best_stat = std::numeric_limits<Scalar>::infinity();
+    const VecX zero = VecX::Zero();
+    for (int it = 0;; ++it) {
+      const Residuals res = residuals();
+#ifdef GUST_QP_DEBUG
+      std::printf("IPM it %d stat %.3e prim %.3e comp %.3e mu %.3e lam_max %.3e\n", it,
+                  double(res.stat), double(res.prim), double(res.comp), double(res.mu),
+                  double(res.lam_max));
+#endif
+      if (!res.finite) {
+        status = Status::kQpFailure;
+        break;
+      }
+      if (res.stat <= opt_.tol_stat && res.prim <= opt_.tol_ineq && res.comp <= opt_.tol_comp) {
+        status = Status::kOk;
+        break;
+      }
+      // Stationarity that no longer improves once the primal residual and complementarity are
+      // met: the multipliers run off along an unbounded optimal dual set (no strictly feasible
+      // point, e.g. bounds that are only feasible at equality). The iterate is then as good as
+      // it gets; the caller's active-set polish can make it exact.
+      if (res.prim <= opt_.tol_ineq && res.comp <= opt_.tol_comp) {
+        if (res.stat < Scalar(0.5) * best_stat) {
+          best_stat = res.stat;
+          no_progress = 0;
+        } else if (++no_progress >= 5) {
+          status = Status::kMaxIter;
+          break;
+        }
+      }
+      if (it >= opt_.max_iter_ipm || stalled >= 3) {
+        // Primal infeasibility that does not go away while the multipliers blow up (or the
+        // steps stall) is the interior point signature of an infeasible QP.
+        const bool infeasible =
+            res.prim > opt_.tol_ineq &&
+            (res.lam_max > Scalar(1e8) * (Scalar(1) + res.lam_scale) || stalled >= 3);
+        status = infeasible ? Status::kInfeasible : Status::kMaxIter;
+        break;
+      }
+      stats.ipm_iterations = it + 1;
+      const Scalar mu = res.mu;
+      for (int k = 0; k <= n_; ++k) set_weights(k);
+      const Status f = rk_.factorize(qp, n_);
+      if (f != Status::kOk) {
+        status = f;
+        break;
+      }
+      // Predictor (affine scaling) step.
+      for (int k = 0; k <= n_; ++k) set_rhs(k, /*corrector=*/false, Scalar(0));
+      rk_.backward(qp, n_, /*step=*/true);
+      rk_.forward(qp, zero, n_, /*step=*/true);
+      for (int k = 0; k <= n_; ++k) compute_step(k, /*affine=*/true);
+      const Scalar a_aff = step_length(Scalar(1));
+      const Scalar mu_aff = complementarity_after(a_aff);
+      Scalar sigma = mu > Scalar(0) ? mu_aff / mu : Scalar(0);
+      sigma = std::clamp(sigma * sigma * sigma, Scalar(0), Scalar(1));
+      // Corrector-centering step with the same factorization. The centering target never
+      // drops below a tenth of the complementarity tolerance: driving t * lam further to zero
+      // buys nothing and makes the barrier weights (and the rounding of the step) explode
+      // while stationarity is still being polished.
+      const Scalar target = std::max(sigma * mu, Scalar(0.1) * opt_.tol_comp);
+      for (int k = 0; k <= n_; ++k) set_rhs(k, /*corrector=*/true, target);
+      rk_.backward(qp, n_, /*step=*/true);
+      rk_.forward(qp, zero, n_, /*step=*/true);
+      for (int k = 0; k <= n_; ++k) compute_step(k, /*affine=*/false);
+      const Scalar alpha =
+          std::min(Scalar(1), opt_.ipm_tau * step_length(Scalar(1) / opt_.ipm_tau));
+      stalled = alpha < Scalar(1e-8) ? stalled + 1 : 0;
+#ifdef GUST_QP_DEBUG
+      std::printf("   a_aff %.3e sigma %.3e alpha %.3e\n", double(a_aff), double(sigma),
+                  double(alpha));
+#endif
+      for (int k = 0; k <= n_; ++k) take_step(k, alpha);
+    }
+    stats.iterations = stats.ipm_iterations;
+    write_solution(sol);
+    if (!sol.all_finite()) {
+      sol.set_zero();
+      sol.x[0] = x0;
+      if (status == Status::kOk || status == Status::kMaxIter) status = Status::kQpFailure;
+    }
+    stats.status = status;
+    return status;
+  }
+
+ private:
+  using Stage = detail::IpmStage<Scalar, NX, NU, NG>;
+  Stage& st(int k) noexcept { return st_[static_cast<size_t>(k)]; }
+  const Stage& st(int k) const noexcept { return st_[static_cast<size_t>(k)]; }
+
+  struct Residuals {
+    Scalar stat = Scalar(0);
+    Scalar prim = Scalar(0);
+    Scalar comp = Scalar(0);
+    Scalar mu = Scalar(0);
+    Scalar lam_max = Scalar(0);
+    Scalar lam_scale = Scalar(0);
+    bool finite = true;
+  };
+
+  template <int M>
+  static void setup_sides(detail::IpmSides<Scalar, M>& c, const Vec<Scalar, M>& lb,
+                          const Vec<Scalar, M>& ub, bool present) noexcept {
+    for (int i = 0; i < M; ++i) {
+      const bool l = present && std::isfinite(lb(i));
+      const bool u = present && std::isfinite(ub(i));
+      c.on[0](i) = l ? Scalar(1) : Scalar(0);
+      c.on[1](i) = u ? Scalar(1) : Scalar(0);
+      c.bnd[0](i) = l ? lb(i) : Scalar(0);
+      c.bnd[1](i) = u ? -ub(i) : Scalar(0);
+    }
+    clear_steps(c);
+  }
+  template <int M>
+  static void clear_steps(detail::IpmSides<Scalar, M>& c) noexcept {
+    for (int sd = 0; sd < 2; ++sd) {
+      c.rp[sd].setZero();
+      c.rc[sd].setZero();
+      c.w[sd].setZero();
+      c.dt[sd].setZero();
+      c.dlam[sd].setZero();
+      c.dt_aff[sd].setZero();
+      c.dlam_aff[sd].setZero();
+    }
+  }
+
+  // Equality bounds leave the inequality sides (both marked absent).
+  template <int M>
+  static void setup_eq(Vec<Scalar, M>& eq, Vec<Scalar, M>& beq, detail::IpmSides<Scalar, M>& c,
+                       const Vec<Scalar, M>& lb, const Vec<Scalar, M>& ub, bool present) noexcept {
+    for (int i = 0; i < M; ++i) {
+      const bool e = present && std::isfinite(lb(i)) && lb(i) == ub(i);
+      eq(i) = e ? Scalar(1) : Scalar(0);
+      beq(i) = e ? lb(i) : Scalar(0);
+      if (e) {
+        c.on[0](i) = c.on[1](i) = Scalar(0);
+        c.bnd[0](i) = c.bnd[1](i) = Scalar(0);
+      }
+    }
+  }
+
+  // Slack and multiplier of a side from its current y: t = max(y - bnd, t_min), lam = mu0 / t,
+  // or the guess's multiplier when that is larger.
+  template <int M>
+  void start_side(detail::IpmSides<Scalar, M>& c, int sd, int i, Scalar y,
+                  Scalar lam_guess) noexcept {
+    if (c.on[sd](i) == Scalar(0)) {
+      c.t[sd](i) = Scalar(1);
+      c.lam[sd](i) = Scalar(0);
+      return;
+    }
+    const Scalar t = std::max(y - c.bnd[sd](i), kTmin);
+    Scalar lam = opt_.ipm_mu0 / t;
+    if (std::isfinite(lam_guess)) lam = std::max(lam, lam_guess);
+    c.t[sd](i) = t;
+    c.lam[sd](i) = lam;
+  }
+
+  void initialize(const VecX& x0, const Solution* guess) noexcept {
+    const Problem& qp = *qp_;
+    const Scalar none = std::numeric_limits<Scalar>::quiet_NaN();
+    for (int k = 0; k <= n_; ++k) {
+      Stage& s = st(k);
+      const auto& d = qp[k];
+      setup_sides(s.cu, d.u_lb, d.u_ub, k < n_);
+      setup_sides(s.cx, d.x_lb, d.x_ub, k > 0);
+      setup_sides(s.cg, d.g_lb, d.g_ub, true);
+      clear_steps(s.cs);
+      for (int sd = 0; sd < 2; ++sd) {
+        for (int j = 0; j < NG; ++j) {
+          s.cs.on[sd](j) = d.soft[static_cast<size_t>(j)] ? s.cg.on[sd](j) : Scalar(0);
+          s.cs.bnd[sd](j) = Scalar(0);
+        }
+        s.s[sd].setZero();
+        s.ds[sd].setZero();
+        s.den[sd].setOnes();
+        s.qs[sd].setZero();
+        s.rd_s[sd].setZero();
+      }
+      s.rd_u.setZero();
+      s.rd_x.setZero();
+      setup_eq(s.eq_u, s.beq_u, s.cu, d.u_lb, d.u_ub, k < n_);
+      setup_eq(s.eq_x, s.beq_x, s.cx, d.x_lb, d.x_ub, k > 0);
+      s.eq_g.setZero();
+      s.beq_g.setZero();
+      for (int j = 0; j < NG; ++j) {
+        if (d.soft[static_cast<size_t>(j)] || !(d.g_lb(j) == d.g_ub(j)) || !std::isfinite(d.g_lb(j)))
+          continue;
+        s.eq_g(j) = Scalar(1);
+        s.beq_g(j) = d.g_lb(j);
+        s.cg.on[0](j) = s.cg.on[1](j) = Scalar(0);
+        s.cg.bnd[0](j) = s.cg.bnd[1](j) = Scalar(0);
+        s.cs.on[0](j) = s.cs.on[1](j) = Scalar(0);
+      }
+      for (int j = 0; j < NG; ++j) {
+        Scalar n2 = d.C.row(j).squaredNorm();
+        if (k < n_) n2 += d.D.row(j).squaredNorm();
+        s.rho_g(j) = n2 > Scalar(0) ? opt_.alm_rho / n2 : opt_.alm_rho;
+      }
+      s.nu_u.setZero();
+      s.nu_x.setZero();
+      s.nu_g.setZero();
+      s.dnu_u.setZero();
+      s.dnu_x.setZero();
+      s.dnu_g.setZero();
+      s.c_u.setZero();
+      s.c_x.setZero();
+      s.c_g.setZero();
+      if (guess != nullptr) {
+        const auto kk = static_cast<size_t>(k);
+        if (k < n_) s.nu_u = s.eq_u.cwiseProduct(guess->lam_u_ub[kk] - guess->lam_u_lb[kk]);
+        s.nu_x = s.eq_x.cwiseProduct(guess->lam_x_ub[kk] - guess->lam_x_lb[kk]);
+        s.nu_g = s.eq_g.cwiseProduct(guess->lam_g_ub[kk] - guess->lam_g_lb[kk]);
+        if (!(s.nu_u.allFinite() && s.nu_x.allFinite() && s.nu_g.allFinite())) {
+          s.nu_u.setZero();
+          s.nu_x.setZero();
+          s.nu_g.setZero();
+        }
+      }
+    }
+    // Primal start: the guess's inputs (or zero), clipped to the bounds, and the states they
+    // produce, so that every iterate satisfies the dynamics.
+    st(0).x = x0;
+    for (int k = 0; k < n_; ++k) {
+      Stage& s = st(k);
+      const auto& d = qp[k];
+      const auto kk = static_cast<size_t>(k);
+      s.u = guess != nullptr ? guess->u[kk] : Vec<Scalar, NU>::Zero();
+      if (!s.u.allFinite()) s.u.setZero();
+      for (int i = 0; i < NU; ++i) s.u(i) = std::min(std::max(s.u(i), d.u_lb(i)), d.u_ub(i));
+      s.pi = (guess != nullptr && guess->pi[kk].allFinite()) ? guess->pi[kk] : VecX::Zero();
+      st(k + 1).x = d.b;
+      st(k + 1).x.noalias() += d.A * s.x;
+      st(k + 1).x.noalias() += d.B * s.u;
+    }
+    st(n_).u.setZero();
+    st(n_).pi.setZero();
+    for (int k = 0; k <= n_; ++k) {
+      Stage& s = st(k);
+      const auto& d = qp[k];
+      const auto kk = static_cast<size_t>(k);
+      const bool g = guess != nullptr;
+      for (int i = 0; i < NU; ++i) {
+        start_side(s.cu, 0, i, s.u(i), g && k < n_ ? guess->lam_u_lb[kk](i) : none);
+        start_side(s.cu, 1, i, -s.u(i), g && k < n_ ? guess->lam_u_ub[kk](i) : none);
+      }
+      for (int i = 0; i < NX; ++i) {
+        start_side(s.cx, 0, i, s.x(i), g ? guess->lam_x_lb[kk](i) : none);
+        start_side(s.cx, 1, i, -s.x(i), g ? guess->lam_x_ub[kk](i) : none);
+      }
+      if constexpr (NG > 0) {
+        s.row = d.C * s.x;
+        if (k < n_) s.row.noalias() += d.D * s.u;
+        for (int sd = 0; sd < 2; ++sd)
+          for (int j = 0; j < NG; ++j) {
+            const Scalar y = sd == 0 ? s.row(j) : -s.row(j);
+            if (s.cs.on[sd](j) != Scalar(0)) {
+              // Soft rows start with the slack that puts the row kTmin inside its bound.
+              Scalar sl = std::max(s.cg.bnd[sd](j) - y, Scalar(0)) + kTmin;
+              if (g) {
+                const Scalar gs = sd == 0 ? guess->s_lb[kk](j) : guess->s_ub[kk](j);
+                if (std::isfinite(gs)) sl = std::max(sl, gs);
+              }
+              s.s[sd](j) = sl;
+            }
+            const Scalar lg = g ? (sd == 0 ? guess->lam_g_lb[kk](j) : guess->lam_g_ub[kk](j)) : none;
+            start_side(s.cg, sd, j, y + s.s[sd](j), lg);
+            start_side(s.cs, sd, j, s.s[sd](j), none);
+            if (s.cs.on[sd](j) != Scalar(0)) {
+              // Split the slack's cost gradient Z s + z between the row's and the slack bound's
+              // multipliers, so that the slack equation starts satisfied (a large exact-penalty
+              // weight z would otherwise block the first steps).
+              const Scalar Z = sd == 0 ? d.Z_lb(j) : d.Z_ub(j);
+              const Scalar z = sd == 0 ? d.z_lb(j) : d.z_ub(j);
+              const Scalar half = Scalar(0.5) * (Z * s.s[sd](j) + z);
+              if (half > std::max(s.cg.lam[sd](j), s.cs.lam[sd](j))) {
+                s.cg.lam[sd](j) = std::max(half, s.cg.lam[sd](j));
+                s.cs.lam[sd](j) = Z * s.s[sd](j) + z - s.cg.lam[sd](j);
+                if (s.cs.lam[sd](j) < opt_.ipm_mu0 / s.cs.t[sd](j)) s.cs.lam[sd](j) = opt_.ipm_mu0 / s.cs.t[sd](j);
+              }
+            }
+          }
+      }
+    }
+  }
+
+  // Stationarity residuals (stored for the step), primal residuals, complementarity.
+  Residuals residuals() noexcept {
+    using std::abs;
+    using std::max;
+    const Problem& qp = *qp_;
+    Residuals r;
+    Scalar comp_sum(0);
+    Scalar m(0);
+    auto side = [&](auto& c, int sd, const auto& y) {
+      c.rp[sd] = c.on[sd].cwiseProduct(y - c.bnd[sd] - c.t[sd]);
+      r.prim = max(r.prim, c.rp[sd].template lpNorm<Eigen::Infinity>());
+      const auto tl = c.t[sd].cwiseProduct(c.lam[sd]);
+      r.comp = max(r.comp, tl.template lpNorm<Eigen::Infinity>());
+      comp_sum += tl.sum();
+      m += c.on[sd].sum();
+      r.lam_max = max(r.lam_max, c.lam[sd].template lpNorm<Eigen::Infinity>());
+    };
+    for (int k = 0; k <= n_; ++k) {
+      Stage& s = st(k);
+      const auto& d = qp[k];
+      if constexpr (NG > 0) {
+        s.row = d.C * s.x;
+        if (k < n_) s.row.noalias() += d.D * s.u;
+        nu_g_ = s.cg.lam[1] - s.cg.lam[0] + s.nu_g;
+        s.c_g = s.eq_g.cwiseProduct(s.row - s.beq_g);
+        r.prim = max(r.prim, s.c_g.template lpNorm<Eigen::Infinity>());
+        side(s.cg, 0, (s.row + s.s[0]).eval());
+        side(s.cg, 1, (s.s[1] - s.row).eval());
+        side(s.cs, 0, s.s[0]);
+        side(s.cs, 1, s.s[1]);
+        for (int sd = 0; sd < 2; ++sd) {
+          for (int j = 0; j < NG; ++j) {
+            const Scalar Z = sd == 0 ? d.Z_lb(j) : d.Z_ub(j);
+            const Scalar z = sd == 0 ? d.z_lb(j) : d.z_ub(j);
+            s.rd_s[sd](j) = s.cs.on[sd](j) != Scalar(0)
+                                ? Z * s.s[sd](j) + z - s.cg.lam[sd](j) - s.cs.lam[sd](j)
+                                : Scalar(0);
+            if (s.cs.on[sd](j) != Scalar(0)) r.lam_scale = max(r.lam_scale, z);
+          }
+          r.stat = max(r.stat, s.rd_s[sd].template lpNorm<Eigen::Infinity>());
+        }
+      }
+      if (k < n_) {
+        side(s.cu, 0, s.u);
+        side(s.cu, 1, (-s.u).eval());
+        s.c_u = s.eq_u.cwiseProduct(s.u - s.beq_u);
+        r.prim = max(r.prim, s.c_u.template lpNorm<Eigen::Infinity>());
+        s.rd_u = d.r + s.cu.lam[1] - s.cu.lam[0] + s.nu_u;
+        s.rd_u.noalias() += d.R * s.u;
+        s.rd_u.noalias() += d.S * s.x;
+        s.rd_u.noalias() += d.B.transpose() * s.pi;
+        if constexpr (NG > 0) s.rd_u.noalias() += d.D.transpose() * nu_g_;
+        r.stat = max(r.stat, s.rd_u.template lpNorm<Eigen::Infinity>());
+        r.lam_scale = max(r.lam_scale, d.r.template lpNorm<Eigen::Infinity>());
+      }
+      if (k > 0) {
+        side(s.cx, 0, s.x);
+        side(s.cx, 1, (-s.x).eval());
+        s.c_x = s.eq_x.cwiseProduct(s.x - s.beq_x);
+        r.prim = max(r.prim, s.c_x.template lpNorm<Eigen::Infinity>());
+        s.rd_x = d.q + s.cx.lam[1] - s.cx.lam[0] + s.nu_x - st(k - 1).pi;
+        s.rd_x.noalias() += d.Q * s.x;
+        if (k < n_) {
+          s.rd_x.noalias() += d.S.transpose() * s.u;
+          s.rd_x.noalias() += d.A.transpose() * s.pi;
+        }
+        if constexpr (NG > 0) s.rd_x.noalias() += d.C.transpose() * nu_g_;
+        r.stat = max(r.stat, s.rd_x.template lpNorm<Eigen::Infinity>());
+        r.lam_scale = max(r.lam_scale, d.q.template lpNorm<Eigen::Infinity>());
+      }
+    }
+    r.mu = m > Scalar(0) ? comp_sum / m : Scalar(0);
+    r.finite = std::isfinite(r.stat) && std::isfinite(r.prim) && std::isfinite(r.comp) &&
+               std::isfinite(r.lam_max);
+    return r;
+  }
+
+  // Barrier weights of stage k into the Riccati stage (soft slacks eliminated).
+  void set_weights(int k) noexcept {
+    Stage& s = st(k);
+    auto& r = rk_[k];
+    const auto& d = (*qp_)[k];
+    auto weights = [](auto& c) {
+      for (int sd = 0; sd < 2; ++sd)
+        c.w[sd] = c.on[sd].cwiseProduct(c.lam[sd].cwiseQuotient(c.t[sd]));
+    };
+    weights(s.cu);
+    weights(s.cx);
+    weights(s.cg);
+    weights(s.cs);
+    r.diag_u = s.cu.w[0] + s.cu.w[1] + opt_.alm_rho * s.eq_u;
+    r.diag_x = s.cx.w[0] + s.cx.w[1] + opt_.alm_rho * s.eq_x;
+    for (int j = 0; j < NG; ++j) {
+      Scalar W = s.eq_g(j) * s.rho_g(j);
+      for (int sd = 0; sd < 2; ++sd) {
+        const Scalar w = s.cg.w[sd](j);
+        if (s.cs.on[sd](j) != Scalar(0)) {
+          const Scalar b = s.cs.w[sd](j) + (sd == 0 ? d.Z_lb(j) : d.Z_ub(j));
+          s.den[sd](j) = w + b;
+          W += w * b / s.den[sd](j);
+        } else {
+          W += w;
+        }
+      }
+      r.w_g(j) = W;
+    }
+  }
+
+  // Right-hand side of the Newton step: the LQ gradient is the stationarity residual minus
+  // sigma * a * (rc - lam rp) / t per side, where rc = -t lam (predictor) or
+  // -t lam + sigma mu - dt_aff dlam_aff (corrector).
+  void set_rhs(int k, bool corrector, Scalar sigma_mu) noexcept {
+    Stage& s = st(k);
+    auto& r = rk_[k];
+    auto rhs = [&](auto& c) {
+      for (int sd = 0; sd < 2; ++sd) {
+        c.rc[sd] = -c.t[sd].cwiseProduct(c.lam[sd]);
+        if (corrector)
+          c.rc[sd] += c.on[sd].cwiseProduct(
+              (sigma_mu - c.dt_aff[sd].array() * c.dlam_aff[sd].array()).matrix());
+      }
+    };
+    rhs(s.cu);
+    rhs(s.cx);
+    rhs(s.cg);
+    rhs(s.cs);
+    // (rc - lam rp) / t, the "g" of each side.
+    auto gsd = [](const auto& c, int sd, int i) {
+      return (c.rc[sd](i) - c.lam[sd](i) * c.rp[sd](i)) / c.t[sd](i);
+    };
+    // Equalities: the eliminated dnu = rho (a'dz + c) adds rho c to the gradient.
+    r.lin_u = s.rd_u + opt_.alm_rho * s.c_u;
+    r.lin_x = s.rd_x + opt_.alm_rho * s.c_x;
+    for (int i = 0; i < NU; ++i) r.lin_u(i) += -gsd(s.cu, 0, i) + gsd(s.cu, 1, i);
+    for (int i = 0; i < NX; ++i) r.lin_x(i) += -gsd(s.cx, 0, i) + gsd(s.cx, 1, i);
+    for (int j = 0; j < NG; ++j) {
+      Scalar l = s.rho_g(j) * s.c_g(j);
+      for (int sd = 0; sd < 2; ++sd) {
+        const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);
+        Scalar g = gsd(s.cg, sd, j);
+        if (s.cs.on[sd](j) != Scalar(0)) {
+          // Eliminated slack: (Z + w + w_s) ds + w sigma dv = qs.
+          s.qs[sd](j) = -s.rd_s[sd](j) + g + gsd(s.cs, sd, j);
+          g -= s.cg.w[sd](j) * s.qs[sd](j) / s.den[sd](j);
+        }
+        l -= sign * g;
+      }
+      r.lin_g(j) = l;
+    }
+  }
+
+  template <int M>
+  static void side_step(detail::IpmSides<Scalar, M>& c, int sd, const Vec<Scalar, M>& dy,
+                        bool affine) noexcept {
+    // dt = dy + rp,  dlam = (rc - lam dt) / t  (zero on absent sides).
+    c.dt[sd] = c.on[sd].cwiseProduct(dy + c.rp[sd]);
+    c.dlam[sd] = c.on[sd].cwiseProduct(
+        (c.rc[sd] - c.lam[sd].cwiseProduct(c.dt[sd])).cwiseQuotient(c.t[sd]));
+    if (affine) {
+      c.dt_aff[sd] = c.dt[sd];
+      c.dlam_aff[sd] = c.dlam[sd];
+    }
+  }
+
+  void compute_step(int k, bool affine) noexcept {
+    Stage& s = st(k);
+    const auto& r = rk_[k];
+    const auto& d = (*qp_)[k];
+    if (k < n_) s.dnu_u = opt_.alm_rho * s.eq_u.cwiseProduct(r.u + s.c_u);
+    if (k > 0) s.dnu_x = opt_.alm_rho * s.eq_x.cwiseProduct(r.x + s.c_x);
+    if (k < n_) {
+      side_step(s.cu, 0, r.u, affine);
+      side_step(s.cu, 1, (-r.u).eval(), affine);
+    }
+    if (k > 0) {
+      side_step(s.cx, 0, r.x, affine);
+      side_step(s.cx, 1, (-r.x).eval(), affine);
+    }
+    if constexpr (NG > 0) {
+      s.drow = d.C * r.x;
+      if (k < n_) s.drow.noalias() += d.D * r.u;
+      s.dnu_g = s.rho_g.cwiseProduct(s.eq_g.cwiseProduct(s.drow + s.c_g));
+      for (int sd = 0; sd < 2; ++sd) {
+        const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);
+        for (int j = 0; j < NG; ++j)
+          s.ds[sd](j) = s.cs.on[sd](j) != Scalar(0)
+                            ? (s.qs[sd](j) - s.cg.w[sd](j) * sign * s.drow(j)) / s.den[sd](j)
+                            : Scalar(0);
+        dy_ = sign * s.drow + s.ds[sd];
+        side_step(s.cg, sd, dy_, affine);
+        side_step(s.cs, sd, s.ds[sd], affine);
+      }
+    }
+  }
+
+  // Largest alpha <= a_max keeping t and lam non-negative.
+  Scalar step_length(Scalar a_max) const noexcept {
+    Scalar a = a_max;
+    auto sides = [&a](const auto& c) {
+      for (int sd = 0; sd < 2; ++sd)
+        for (int i = 0; i < c.t[sd].size(); ++i) {
+          if (c.dt[sd](i) < Scalar(0)) a = std::min(a, -c.t[sd](i) / c.dt[sd](i));
+          if (c.dlam[sd](i) < Scalar(0)) a = std::min(a, -c.lam[sd](i) / c.dlam[sd](i));
+        }
+    };
+    for (const Stage& s : st_) {
+      sides(s.cu);
+      sides(s.cx);
+      sides(s.cg);
+      sides(s.cs);
+    }
+    return a;
+  }
+
+  Scalar complementarity_after(Scalar a) const noexcept {
+    Scalar sum(0), m(0);
+    auto sides = [&](const auto& c) {
+      for (int sd = 0; sd < 2; ++sd) {
+        sum += ((c.t[sd] + a * c.dt[sd]).array() * (c.lam[sd] + a * c.dlam[sd]).array()).sum();
+        m += c.on[sd].sum();
+      }
+    };
+    for (const Stage& s : st_) {
+      sides(s.cu);
+      sides(s.cx);
+      sides(s.cg);
+      sides(s.cs);
+    }
+    return m > Scalar(0) ? sum / m : Scalar(0);
+  }
+
+  void take_step(int k, Scalar a) noexcept {
+    Stage& s = st(k);
+    const auto& r = rk_[k];
+    auto upd = [a](auto& c) {
+      for (int sd = 0; sd < 2; ++sd) {
+        c.t[sd] += a * c.dt[sd];
+        c.lam[sd] += a * c.dlam[sd];
+        // Keep present sides strictly positive (rounding); absent ones stay at t=1, lam=0.
+        c.t[sd] = c.t[sd].cwiseMax(std::numeric_limits<Scalar>::min());
+        c.lam[sd] = c.lam[sd].cwiseMax(Scalar(0));
+      }
+    };
+    upd(s.cu);
+    upd(s.cx);
+    upd(s.cg);
+    upd(s.cs);
+    if (k > 0) s.x += a * r.x;
+    if (k < n_) {
+      s.u += a * r.u;
+      s.pi += a * r.pi;
+    }
+    for (int sd = 0; sd < 2; ++sd) s.s[sd] += a * s.ds[sd];
+    s.nu_u += a * s.dnu_u;
+    s.nu_x += a * s.dnu_x;
+    s.nu_g += a * s.dnu_g;
+  }
+
+  void write_solution(Solution& sol) const noexcept {
+    for (int k = 0; k <= n_; ++k) {
+      const Stage& s = st(k);
+      const auto kk = static_cast<size_t>(k);
+      sol.x[kk] = s.x;
+      if (k < n_) {
+        sol.u[kk] = s.u;
+        sol.pi[kk] = s.pi;
+        sol.lam_u_lb[kk] = s.cu.lam[0] + (-s.nu_u).cwiseMax(Scalar(0));
+        sol.lam_u_ub[kk] = s.cu.lam[1] + s.nu_u.cwiseMax(Scalar(0));
+      }
+      sol.lam_x_lb[kk] = s.cx.lam[0] + (-s.nu_x).cwiseMax(Scalar(0));
+      sol.lam_x_ub[kk] = s.cx.lam[1] + s.nu_x.cwiseMax(Scalar(0));
+      sol.lam_g_lb[kk] = s.cg.lam[0] + (-s.nu_g).cwiseMax(Scalar(0));
+      sol.lam_g_ub[kk] = s.cg.lam[1] + s.nu_g.cwiseMax(Scalar(0));
+      sol.s_lb[kk] = s.cs.on[0].cwiseProduct(s.s[0]);
+      sol.s_ub[kk] = s.cs.on[1].cwiseProduct(s.s[1]);
+    }
+  }
+
+  static constexpr Scalar kTmin = Scalar(1);
+
+  int n_;
+  QpOptions<Scalar> opt_;
+  detail::Riccati<Scalar, NX, NU, NG> rk_;
+  std::vector<Stage> st_;
+  const Problem* qp_ = nullptr;
+  Vec<Scalar, NG> nu_g_, dy_;
+};
+
+}  // namespace gust::mpc

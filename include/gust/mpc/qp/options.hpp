@@ -1,0 +1,81 @@
+// Options of gust's structured QP solver (the "options" part of the solver split): algorithm,
+// tolerances, iteration limits and warm start. Validated once, at construction or in
+// set_options(); the hot path never checks them again.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
+#include "gust/core/validate.hpp"
+
+namespace gust::mpc {
+
+enum class QpAlgorithm : std::uint8_t {
+  /// Riccati-based primal-dual active-set method (semismooth Newton) with a warm-started
+  /// working set and a prepare()/solve(x0) split; falls back to the interior point method.
+  kActiveSet,
+  /// Riccati-based primal-dual interior point method (Mehrotra predictor-corrector).
+  kInteriorPoint,
+};
+
+constexpr const char* to_string(QpAlgorithm a) noexcept {
+  return a == QpAlgorithm::kActiveSet ? "active_set" : "interior_point";
+}
+
+template <typename Scalar = double>
+struct QpOptions {
+  /// Default tolerance: 1e-8 in double, about 1e-4 in float.
+  static constexpr Scalar default_tol() noexcept {
+    return std::is_same_v<Scalar, float> ? Scalar(1e-4) : Scalar(1e-8);
+  }
+
+  QpAlgorithm algorithm = QpAlgorithm::kActiveSet;
+
+  // Termination (absolute, infinity norms): stationarity of the Lagrangian, equality
+  // residuals (dynamics, active rows), inequality violation, complementarity.
+  Scalar tol_stat = default_tol();
+  Scalar tol_eq = default_tol();
+  Scalar tol_ineq = default_tol();
+  Scalar tol_comp = default_tol();
+
+  /// Active set: keep the final working set (and row multipliers) for the next prepare();
+  /// shift it with OcpQpSolver::shift_warm_start() or replace it with set_warm_start().
+  /// Interior point: start from the solution passed to set_warm_start(), if any.
+  bool warm_start = true;
+  /// Active set: run the interior point method when the active-set iteration fails.
+  bool fallback_to_ipm = true;
+  /// Interior point: polish the converged solution with the active-set method (exact
+  /// solution of the identified working set; kept only when it satisfies the tolerances).
+  bool polish = true;
+  /// Compute the KKT residuals and objective into the solution's stats after each solve.
+  bool compute_residuals = true;
+
+  int max_iter_active_set = 30;  ///< Working-set changes per solve.
+  int max_iter_alm = 60;         ///< Multiplier updates per working set (active rows/state bounds).
+  int max_iter_ipm = 60;
+
+  /// Active set: augmented-Lagrangian penalty for rows and state bounds held at a bound, per
+  /// unit row norm. Larger converges in fewer multiplier updates but conditions P worse.
+  Scalar alm_rho = Scalar(1e6);
+  /// Interior point: initial complementarity and fraction-to-boundary factor.
+  Scalar ipm_mu0 = Scalar(1);
+  Scalar ipm_tau = Scalar(0.995);
+
+  Validation validate() const {
+    Validation v("qp_options");
+    v.positive("tol_stat", static_cast<double>(tol_stat))
+        .positive("tol_eq", static_cast<double>(tol_eq))
+        .positive("tol_ineq", static_cast<double>(tol_ineq))
+        .positive("tol_comp", static_cast<double>(tol_comp))
+        .require(max_iter_active_set >= 1, "max_iter_active_set", "must be >= 1")
+        .require(max_iter_alm >= 1, "max_iter_alm", "must be >= 1")
+        .require(max_iter_ipm >= 1, "max_iter_ipm", "must be >= 1")
+        .positive("alm_rho", static_cast<double>(alm_rho))
+        .positive("ipm_mu0", static_cast<double>(ipm_mu0))
+        .in_range("ipm_tau", static_cast<double>(ipm_tau), 0.5, 0.999999);
+    return v;
+  }
+};
+
+}  // namespace gust::mpc

@@ -1,0 +1,212 @@
+// gust's structured QP solver for the MPC: one object per horizon, sized at construction,
+// that solves the OCP QP of problem.hpp with either algorithm (options.hpp) and never
+// allocates or throws afterwards. Real-time iteration uses the split
+//   prepare(qp)   everything that does not depend on the initial state (for the active-set
+//                 method: the Riccati factorization of the warm-started working set);
+//   solve(x0)     the feedback phase: forward sweep from x0 plus working-set corrections.
+// Failures return a status (kNanInput, kInfeasible, kMaxIter, kNotPositiveDefinite,
+// kQpFailure, kInvalidArgument) and leave a finite solution; the next prepare() starts over.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+
+#include "gust/core/status.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/mpc/qp/active_set.hpp"
+#include "gust/mpc/qp/dims.hpp"
+#include "gust/mpc/qp/interior_point.hpp"
+#include "gust/mpc/qp/kkt.hpp"
+#include "gust/mpc/qp/options.hpp"
+#include "gust/mpc/qp/problem.hpp"
+#include "gust/mpc/qp/solution.hpp"
+
+#ifdef GUST_QP_DEBUG
+#include <cstdio>
+#endif
+
+namespace gust::mpc {
+
+template <typename Scalar, int NX_, int NU_, int NG_>
+class OcpQpSolver {
+ public:
+  static constexpr int NX = NX_;
+  static constexpr int NU = NU_;
+  static constexpr int NG = NG_;
+  using Dims = QpDims<NX, NU, NG>;
+  using Problem = OcpQp<Scalar, NX, NU, NG>;
+  using Solution = OcpQpSolution<Scalar, NX, NU, NG>;
+  using Options = QpOptions<Scalar>;
+  using VecX = Vec<Scalar, NX>;
+
+  /// Throws std::invalid_argument (naming the field) for invalid dims or options.
+  explicit OcpQpSolver(const Dims& dims, const Options& options = Options{})
+      : n_(validated(dims).N),
+        opt_(validated(options)),
+        as_(n_, opt_),
+        ipm_(n_, opt_),
+        guess_(n_),
+        polish_(n_) {}
+
+  int horizon() const noexcept { return n_; }
+  const Options& options() const noexcept { return opt_; }
+
+  /// Replaces the options; kInvalidArgument (options unchanged) when they do not validate.
+  Status set_options(const Options& options) {
+    if (!options.validate().ok()) return Status::kInvalidArgument;
+    opt_ = options;
+    as_.set_options(opt_);
+    ipm_.set_options(opt_);
+    return Status::kOk;
+  }
+
+  /// Warm start for the next prepare()/solve(): working set (active set) and initial point
+  /// (interior point) from `guess`, typically the previous solution after shift().
+  void set_warm_start(const Solution& guess) noexcept {
+    if (guess.horizon() != n_) return;
+    guess_ = guess;  // same sizes: copies, no allocation
+    has_guess_ = guess_.all_finite();
+  }
+  /// Shifts the kept working set (and a pending warm start) one stage forward in time.
+  void shift_warm_start() noexcept {
+    as_.shift_working_set();
+    if (has_guess_) shift(guess_);
+  }
+  void reset_warm_start() noexcept {
+    as_.reset_working_set();
+    has_guess_ = false;
+  }
+
+  /// Checks the data and does the x0-independent work. `qp` must outlive the next solve() and
+  /// stay unchanged until then. Returns the data status (kNanInput, kInfeasible,
+  /// kInvalidArgument) or, for the active-set method, the factorization status.
+  Status prepare(const Problem& qp) noexcept {
+    qp_ = &qp;
+    prep_status_ = Status::kOk;
+    data_status_ = qp.horizon() == n_ ? check_problem(qp) : Status::kInvalidArgument;
+    if (data_status_ != Status::kOk) return data_status_;
+    if (opt_.algorithm == QpAlgorithm::kActiveSet) {
+      if (has_guess_ && opt_.warm_start) as_.set_working_set(qp, guess_);
+      prep_status_ = as_.prepare(qp);
+    }
+    return prep_status_;
+  }
+
+  /// Feedback phase for the prepared problem and the initial state x0.
+  Status solve(const VecX& x0, Solution& sol) noexcept {
+    Status status = Status::kOk;
+    if (qp_ == nullptr) {
+      status = Status::kNotInitialized;
+    } else if (sol.horizon() != n_) {
+      return Status::kInvalidArgument;  // cannot even write into sol
+    } else if (!x0.allFinite()) {
+      status = Status::kNanInput;
+    } else if (data_status_ != Status::kOk) {
+      status = data_status_;
+    }
+    if (status != Status::kOk) {
+      sol.set_zero();
+      if (x0.allFinite()) sol.x[0] = x0;
+      sol.stats = QpStats<Scalar>{};
+      sol.stats.status = status;
+      has_guess_ = false;
+      return status;
+    }
+    const Problem& qp = *qp_;
+    if (opt_.algorithm == QpAlgorithm::kActiveSet) {
+      status = prep_status_ == Status::kOk ? as_.solve(x0, sol) : prep_status_;
+      if (status != Status::kOk && opt_.fallback_to_ipm) {
+        const int as_iters = sol.stats.active_set_iterations;
+        status = interior_point(qp, x0, sol);
+        sol.stats.fallback = true;
+        sol.stats.active_set_iterations += as_iters;
+        // Keep the interior point's working set for the next prepare().
+        if (status == Status::kOk && !sol.stats.polished) as_.set_working_set(qp, sol);
+      }
+    } else {
+      status = interior_point(qp, x0, sol);
+    }
+    if (!sol.all_finite()) {
+      sol.set_zero();
+      sol.x[0] = x0;
+      if (status == Status::kOk) status = Status::kQpFailure;
+    }
+    sol.stats.status = status;
+    if (opt_.compute_residuals) kkt_.evaluate(qp, x0, sol);
+    has_guess_ = false;
+    return status;
+  }
+
+  /// prepare(qp) followed by solve(x0); a failed factorization in prepare is handled (and
+  /// reported) by solve, which may fall back to the interior point method.
+  Status solve(const Problem& qp, const VecX& x0, Solution& sol) noexcept {
+    prepare(qp);
+    return solve(x0, sol);
+  }
+
+  /// Memory owned by the solver (all of it allocated at construction); grows linearly in N.
+  std::size_t workspace_bytes() const noexcept {
+    return sizeof(*this) + as_.bytes() + ipm_.bytes() + guess_.bytes() + polish_.bytes();
+  }
+
+ private:
+  Status interior_point(const Problem& qp, const VecX& x0, Solution& sol) noexcept {
+    const Solution* guess = (has_guess_ && opt_.warm_start) ? &guess_ : nullptr;
+    Status status = ipm_.solve(qp, x0, sol, guess);
+    // An interior point run that ended on its iteration limit may still have identified the
+    // active set (degenerate problems): the polish below then certifies and fixes it.
+    if (!(status == Status::kOk || status == Status::kMaxIter) || !opt_.polish) return status;
+    // Polish: the active-set method started from the interior point's working set usually
+    // confirms it in one Riccati solve and returns the vertex solution, exact where the
+    // interior point one is only accurate to ~sqrt(mu) (degenerate constraints). It is kept
+    // when its worst KKT residual is within the tolerances (with a factor 10 for the rounding
+    // of its penalty-weighted Riccati solve) or no worse than the interior point solution's.
+    kkt_.evaluate(qp, x0, sol);
+    const Scalar worst_ipm = std::max({sol.stats.res_stat, sol.stats.res_eq, sol.stats.res_ineq,
+                                       sol.stats.res_dual, sol.stats.res_comp});
+    const Scalar tol = std::max({opt_.tol_stat, opt_.tol_eq, opt_.tol_ineq, opt_.tol_comp});
+    const Scalar accept =
+        status == Status::kOk ? std::max(Scalar(10) * tol, worst_ipm) : Scalar(10) * tol;
+    // First with the interior point multipliers as estimates (usually exact at once), then,
+    // if that fails, with the same working set but multipliers restarted from zero.
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      as_.set_working_set(qp, sol, /*keep_multipliers=*/attempt == 0);
+      if (as_.prepare(qp) != Status::kOk) break;
+      if (as_.solve(x0, polish_) != Status::kOk) continue;
+      kkt_.evaluate(qp, x0, polish_);
+      const auto& p = polish_.stats;
+      const Scalar worst_polish =
+          std::max({p.res_stat, p.res_eq, p.res_ineq, p.res_dual, p.res_comp});
+#ifdef GUST_QP_DEBUG
+      std::printf("polish %d: newton %d alm %d worst residual %.2e (ipm %.2e)\n", attempt,
+                  p.active_set_iterations, p.alm_iterations, double(worst_polish),
+                  double(worst_ipm));
+#endif
+      if (worst_polish <= accept) {
+        const QpStats<Scalar> ipm_stats = sol.stats;
+        sol = polish_;
+        sol.stats = ipm_stats;
+        sol.stats.polished = true;
+        sol.stats.active_set_iterations = p.active_set_iterations;
+        sol.stats.alm_iterations = p.alm_iterations;
+        sol.stats.active_constraints = p.active_constraints;
+        return Status::kOk;
+      }
+    }
+    return status;
+  }
+
+  int n_;
+  Options opt_;
+  ActiveSetQp<Scalar, NX, NU, NG> as_;
+  InteriorPointQp<Scalar, NX, NU, NG> ipm_;
+  KktEvaluator<Scalar, NX, NU, NG> kkt_;
+  Solution guess_;
+  Solution polish_;
+  bool has_guess_ = false;
+  const Problem* qp_ = nullptr;
+  Status data_status_ = Status::kNotInitialized;
+  Status prep_status_ = Status::kNotInitialized;
+};
+
+}  // namespace gust::mpc
