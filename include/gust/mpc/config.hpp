@@ -1,0 +1,98 @@
+// Configuration of the MPC's optimal control problem (paper §IV-D, eq. (6)): horizon, model,
+// weights, input bounds and the optional soft cross-track constraint, with the reference
+// preset every comparison in gust uses (`MpcConfig::hummingbird()`: the values ETH's
+// mav_control_rw ships for the AscTec Hummingbird frame of the paper's vehicle).
+#pragma once
+
+#include <cmath>
+#include <type_traits>
+
+#include "gust/core/types.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/mpc/model.hpp"
+
+namespace gust::mpc {
+
+/// Soft constraint |e_x|, |e_y| ≤ e_max + ε, e = (I − t tᵀ)(p − p_ref) (paper §IV-D,
+/// "Soft-Constrained MPC"), each side's slack ε ≥ 0 penalised w_lin ε + w_quad ε².
+template <typename Scalar = double>
+struct SoftConstraintConfig {
+  bool enabled = false;
+  Scalar e_max = Scalar(0.05);    ///< [m] (the paper's 5 cm)
+  Scalar w_lin = Scalar(100);     ///< linear slack weight [1/m]; an exact penalty above the multiplier
+  Scalar w_quad = Scalar(10000);  ///< quadratic slack weight [1/m²]
+
+  Validation validate() const {
+    Validation v("soft_constraint");
+    v.positive("e_max", static_cast<double>(e_max))
+        .non_negative("w_lin", static_cast<double>(w_lin))
+        .non_negative("w_quad", static_cast<double>(w_quad));
+    v.require(!(w_lin == Scalar(0) && w_quad == Scalar(0)), "w_lin",
+              "and w_quad must not both be 0 (the slack would be free)");
+    return v;
+  }
+};
+
+/// The OCP: J = Σ_{k<N} ‖x_k − x_ref,k‖²_Q + ‖u_k − u_ref,k‖²_R + ‖x_N − x_ref,N‖²_P
+///             (+ Σ_{k=1..N} slack penalties), subject to the RK4 shooting gaps, x_0 = x̂_0 and
+///             the input box; P from the DARE of the hover linearisation.
+template <typename Scalar = double>
+struct MpcConfig {
+  int N = 20;               ///< shooting intervals
+  Scalar Ts = Scalar(0.1);  ///< interval length [s]
+  Scalar mass = Scalar(0.7);  ///< vehicle mass [kg] (the setpoint's thrust is m T; paper: 700 g)
+  ModelParams<Scalar> model{};
+
+  Vec3<Scalar> q_pos = Vec3<Scalar>(Scalar(80), Scalar(80), Scalar(120));
+  Vec3<Scalar> q_vel = Vec3<Scalar>(Scalar(80), Scalar(80), Scalar(100));
+  Vec<Scalar, 2> q_att = Vec<Scalar, 2>(Scalar(10), Scalar(10));  ///< on (φ, θ); ψ is not weighted
+  /// On u = (T, φ_ref, θ_ref) (the issue lists r = (50, 50, 1) on (φ_ref, θ_ref, T)).
+  Vec3<Scalar> r_u = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(50));
+
+  Scalar thrust_min = Scalar(5);   ///< mass-normalised [m/s²]
+  Scalar thrust_max = Scalar(20);  ///< mass-normalised [m/s²]
+  Scalar roll_max = Scalar(0.43633231299858238);  ///< |φ_ref| bound [rad] (25°)
+  Scalar pitch_max = Scalar(0.43633231299858238);  ///< |θ_ref| bound [rad] (25°)
+
+  SoftConstraintConfig<Scalar> soft{};
+
+  /// DARE of the terminal weight: iteration limit and relative tolerance.
+  int dare_max_iter = 100000;
+  Scalar dare_tol = std::is_same_v<Scalar, float> ? Scalar(1e-6) : Scalar(1e-12);
+
+  /// The reference configuration of issue 6 (AscTec Hummingbird values of mav_control_rw).
+  static MpcConfig hummingbird() { return MpcConfig{}; }
+
+  Validation validate() const {
+    Validation v("mpc");
+    v.require(N >= 1 && N <= 10000, "N", "must be in [1, 10000]");
+    v.positive("Ts", static_cast<double>(Ts)).positive("mass", static_cast<double>(mass));
+    v.merge(model.validate());
+    v.all_non_negative("q_pos", q_pos).all_non_negative("q_vel", q_vel);
+    v.all_non_negative("q_att", q_att).all_positive("r_u", r_u);
+    v.positive("thrust_min", static_cast<double>(thrust_min));
+    v.less("thrust_min", static_cast<double>(thrust_min), "thrust_max",
+           static_cast<double>(thrust_max));
+    v.require(static_cast<double>(thrust_min) < kGravity && static_cast<double>(thrust_max) > kGravity,
+              "thrust_min", "and thrust_max must bracket hover (g)");
+    v.in_range("roll_max", static_cast<double>(roll_max), 1e-6, 1.57);
+    v.in_range("pitch_max", static_cast<double>(pitch_max), 1e-6, 1.57);
+    v.merge(soft.validate());
+    v.require(dare_max_iter >= 1, "dare_max_iter", "must be >= 1");
+    v.positive("dare_tol", static_cast<double>(dare_tol));
+    return v;
+  }
+
+  Vec<Scalar, kNu> u_lb() const {
+    return Vec<Scalar, kNu>(thrust_min, -roll_max, -pitch_max);
+  }
+  Vec<Scalar, kNu> u_ub() const { return Vec<Scalar, kNu>(thrust_max, roll_max, pitch_max); }
+  /// Diagonal of the stage state weight Q.
+  Vec<Scalar, kNx> q_diag() const {
+    Vec<Scalar, kNx> q;
+    q << q_pos, q_vel, q_att, Scalar(0);
+    return q;
+  }
+};
+
+}  // namespace gust::mpc
