@@ -1,0 +1,343 @@
+// Benchmark of gust's nonlinear MPC (not a test). On a closed-loop input sequence — a CSV of
+// recorded controller inputs (--csv FILE: t,px,py,pz,vx,vy,vz,roll,pitch,yaw,fx,fy,fz) or the
+// built-in deterministic synthetic landing through a gust — it reports
+//   * per-call time min/median/p99/max of the MpcController for RTI and full SQP, with and
+//     without the soft cross-track constraint;
+//   * one SQP iteration (RTI prepare + feedback) for N = 10, 20, 40, 80;
+//   * the same NLPs (snapshots of the sequence) solved by Ipopt and by the full SQP from the same
+//     cold start, as a time ratio (when built with GUST_WITH_IPOPT);
+//   * structured vs dense RK4 sensitivities.
+// `--callgrind CALLS [--soft]` runs a fixed RTI sequence and nothing else, split into
+// bench_setup (shift, references), bench_prepare and bench_feedback, so that
+//   valgrind --tool=callgrind --toggle-collect='bench_setup*' --toggle-collect='bench_prepare*' \
+//            --toggle-collect='bench_feedback*' ./gust_bench_mpc --callgrind 400
+// gives repeatable instruction counts per call and per phase (callgrind_annotate --inclusive=yes).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gust/mpc/mpc.hpp"
+#if defined(GUST_WITH_IPOPT)
+#include "gust/mpc/ipopt_reference.hpp"
+#endif
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using gust::mpc::MpcConfig;
+using gust::mpc::SqpMode;
+using VecX = gust::Vec<double, 9>;
+
+// The landing path: from 3 m down to the ground at 0.5 m/s, straight down (tangent −z).
+class LandingReference final : public gust::ReferenceSource<double> {
+ public:
+  double t0 = 0.0;
+  gust::PositionReference<double> reference_at(double tau) const noexcept override {
+    const double t = t0 + tau;
+    gust::PositionReference<double> r;
+    const double z = std::max(0.2, 3.0 - 0.5 * t);
+    r.p_W = Eigen::Vector3d(0, 0, z);
+    r.v_W = Eigen::Vector3d(0, 0, z > 0.2 ? -0.5 : 0.0);
+    r.tangent_W = Eigen::Vector3d(0, 0, -1);
+    return r;
+  }
+};
+
+struct Sample {
+  double t;
+  VecX x;  // p v (roll pitch yaw)
+  Eigen::Vector3d f;
+};
+
+// Fan gust between z = 1 and 2 m: a lateral force (like a 10 m/s jet on a 0.7 kg vehicle).
+Eigen::Vector3d gust_force(double z, double t) {
+  const double in = std::clamp((2.0 - std::abs(z - 1.5) * 2.0), 0.0, 1.0);
+  return Eigen::Vector3d(2.5 * in * (1.0 + 0.2 * std::sin(7.0 * t)), 0.4 * in * std::sin(3.0 * t), -0.3 * in);
+}
+
+// Closed loop on the prediction model with the RTI controller: the recorded inputs.
+std::vector<Sample> synthetic_landing(int calls) {
+  gust::mpc::MpcControllerConfig<double> cfg;
+  gust::mpc::MpcController<double> mpc(cfg);
+  const gust::mpc::ShootingModel<double> plant(cfg.ocp.model, 0.01);
+  LandingReference ref;
+  VecX x = VecX::Zero();
+  x(2) = 3.0;
+  Eigen::Vector3d f_est = Eigen::Vector3d::Zero();
+  std::vector<Sample> seq;
+  gust::AttitudeThrustSetpoint<double> sp;
+  for (int i = 0; i < calls; ++i) {
+    const double t = 0.01 * i;
+    const Eigen::Vector3d f = gust_force(x(2), t);
+    f_est += 0.1 * (f - f_est);  // a lagging estimator
+    seq.push_back({t, x, f_est});
+    gust::ControllerInput<double> in;
+    in.t = t;
+    in.dt = 0.01;
+    ref.t0 = t;
+    in.reference = &ref;
+    in.state.p_W = x.segment<3>(0);
+    in.state.v_W = x.segment<3>(3);
+    in.state.q_W_B = gust::quaternion_from_euler(Eigen::Vector3d(x.segment<3>(6)));
+    in.disturbance.force_W = f_est;
+    in.disturbance.valid = true;
+    mpc.compute(in, &sp);
+    const Eigen::Vector3d e = gust::euler_from_quaternion(sp.q_W_B);
+    x = plant.step(x, gust::Vec<double, 3>(sp.thrust / cfg.ocp.mass, e(0), e(1)), f / cfg.ocp.mass);
+  }
+  return seq;
+}
+
+std::vector<Sample> read_csv(const char* path) {
+  std::vector<Sample> seq;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || !(std::isdigit(static_cast<unsigned char>(line[0])) || line[0] == '-')) continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    Sample s;
+    ss >> s.t;
+    for (int i = 0; i < 9; ++i) ss >> s.x(i);
+    for (int i = 0; i < 3; ++i) ss >> s.f(i);
+    if (ss) seq.push_back(s);
+  }
+  return seq;
+}
+
+gust::ControllerInput<double> input_of(const Sample& s, double dt, LandingReference& ref) {
+  gust::ControllerInput<double> in;
+  in.t = s.t;
+  in.dt = dt;
+  ref.t0 = s.t;
+  in.reference = &ref;
+  in.state.p_W = s.x.segment<3>(0);
+  in.state.v_W = s.x.segment<3>(3);
+  in.state.q_W_B = gust::quaternion_from_euler(Eigen::Vector3d(s.x.segment<3>(6)));
+  in.disturbance.force_W = s.f;
+  in.disturbance.valid = true;
+  return in;
+}
+
+struct Summary {
+  double min, median, p99, max;
+};
+Summary summarize(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))]; };
+  return {v.front(), at(0.5), at(0.99), v.back()};
+}
+
+void per_call(const std::vector<Sample>& seq, bool soft, SqpMode mode) {
+  gust::mpc::MpcControllerConfig<double> cfg;
+  cfg.ocp.soft.enabled = soft;
+  cfg.sqp.mode = mode;
+  cfg.sqp.accept_unconverged = true;
+  gust::mpc::MpcController<double> mpc(cfg);
+  LandingReference ref;
+  gust::AttitudeThrustSetpoint<double> sp;
+  std::vector<double> us;
+  int not_ok = 0, fallbacks = 0;
+  double iters = 0, kkt_max = 0;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    const auto in = input_of(seq[i], i > 0 ? seq[i].t - seq[i - 1].t : 0.01, ref);
+    const auto t0 = Clock::now();
+    const gust::Status st = mpc.compute(in, &sp);
+    const auto t1 = Clock::now();
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    not_ok += !gust::is_ok(st);
+    fallbacks += mpc.sqp_stats().fallback != gust::mpc::FallbackKind::kNone;
+    iters += mpc.stats().iterations;
+    kkt_max = std::max(kkt_max, mpc.stats().kkt_residual);
+  }
+  const Summary s = summarize(us);
+  std::printf("  %-10s %-5s  min %7.1f  median %7.1f  p99 %7.1f  max %7.1f us | SQP it/call %.2f, max KKT %.1e, not ok %d, fallbacks %d\n",
+              mpc.name(), mode == SqpMode::kFull ? "full" : "RTI", s.min, s.median, s.p99, s.max,
+              iters / seq.size(), kkt_max, not_ok, fallbacks);
+}
+
+template <int NG>
+double rti_iteration_us(int N, int reps) {
+  auto cfg = MpcConfig<double>::hummingbird();
+  cfg.N = N;
+  cfg.soft.enabled = NG > 0;
+  gust::mpc::SqpSolver<double, NG> sqp(cfg);
+  gust::mpc::OcpData<double, NG> data(N);
+  LandingReference ref;
+  data.a_ext = Eigen::Vector3d(2.0, 0.0, 0.0) / cfg.mass;
+  for (int k = 0; k <= N; ++k) data.set_stage(k, ref.reference_at(k * cfg.Ts), 0.0, cfg);
+  VecX x0 = VecX::Zero();
+  x0(0) = 0.2;
+  x0(2) = 3.0;
+  sqp.initialize(data, x0);
+  std::vector<double> us;
+  for (int r = 0; r < reps; ++r) {
+    x0(0) = 0.2 + 0.01 * std::sin(r);  // a new state every call, same problem otherwise
+    const auto t0 = Clock::now();
+    sqp.prepare(data);
+    sqp.feedback(x0);
+    us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  return summarize(us).median;
+}
+
+// Callgrind mode: the controller's RTI call split into three non-inlined phases.
+struct Rti {
+  explicit Rti(bool soft) {
+    cfg.soft.enabled = soft;
+    if (soft)
+      s2.emplace(cfg);
+    else
+      s0.emplace(cfg);
+  }
+  MpcConfig<double> cfg = MpcConfig<double>::hummingbird();
+  std::optional<gust::mpc::SqpSolver<double, 0>> s0;
+  std::optional<gust::mpc::SqpSolver<double, 2>> s2;
+  gust::mpc::OcpData<double, 0> d0{20};
+  gust::mpc::OcpData<double, 2> d2{20};
+  LandingReference ref;
+};
+
+template <typename S, typename D>
+__attribute__((noinline)) void bench_setup(S& sqp, D& data, const Sample& s, const MpcConfig<double>& cfg,
+                                           LandingReference& ref) {
+  if (sqp.initialized()) sqp.shift(0.01 / cfg.Ts, data.a_ext);
+  ref.t0 = s.t;
+  data.a_ext = s.f / cfg.mass;
+  for (int k = 0; k <= cfg.N; ++k) data.set_stage(k, ref.reference_at(k * cfg.Ts), s.x(8), cfg);
+  if (!sqp.initialized()) sqp.initialize(data, s.x);
+}
+template <typename S, typename D>
+__attribute__((noinline)) gust::Status bench_prepare(S& sqp, const D& data) {
+  return sqp.prepare(data);
+}
+template <typename S>
+__attribute__((noinline)) gust::Status bench_feedback(S& sqp, const VecX& x0) {
+  return sqp.feedback(x0);
+}
+
+template <typename S, typename D>
+int callgrind_run(S& sqp, D& data, const std::vector<Sample>& seq, int calls, Rti& r) {
+  int bad = 0;
+  double sink = 0;
+  for (int i = 0; i < calls; ++i) {
+    const Sample& s = seq[static_cast<size_t>(i) % seq.size()];
+    bench_setup(sqp, data, s, r.cfg, r.ref);
+    bad += bench_prepare(sqp, data) != gust::Status::kOk;
+    bad += bench_feedback(sqp, s.x) != gust::Status::kOk;
+    sink += sqp.first_input().sum();
+  }
+  std::printf("callgrind run: %d RTI calls, %d non-ok phases, checksum %.6f\n", calls, bad, sink);
+  return bad;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* csv = nullptr;
+  int callgrind_calls = 0;
+  bool soft = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else if (!std::strcmp(argv[i], "--callgrind") && i + 1 < argc) callgrind_calls = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--soft")) soft = true;
+  }
+  const std::vector<Sample> seq = csv != nullptr ? read_csv(csv) : synthetic_landing(600);
+  if (seq.empty()) {
+    std::fprintf(stderr, "no input samples\n");
+    return 1;
+  }
+  if (callgrind_calls > 0) {
+    Rti r(soft);
+    return soft ? callgrind_run(*r.s2, r.d2, seq, callgrind_calls, r) : callgrind_run(*r.s0, r.d0, seq, callgrind_calls, r);
+  }
+  std::printf("gust MPC benchmark: %zu closed-loop inputs (%s), N = 20, Ts = 0.1 s\n", seq.size(),
+              csv != nullptr ? csv : "synthetic landing through a gust");
+  std::printf("per-call time of MpcController::compute:\n");
+  for (bool s : {false, true})
+    for (SqpMode m : {SqpMode::kRealTimeIteration, SqpMode::kFull}) per_call(seq, s, m);
+
+  std::printf("one SQP iteration (RTI prepare + feedback), median over 400:\n");
+  for (int N : {10, 20, 40, 80}) {
+    const double a = rti_iteration_us<0>(N, 400), b = rti_iteration_us<2>(N, 400);
+    std::printf("  N = %2d: plain %7.1f us (%5.2f us/stage)   soft %7.1f us (%5.2f us/stage)\n", N, a, a / N, b, b / N);
+  }
+
+  {
+    const gust::mpc::ShootingModel<double> m;
+    VecX x = seq[seq.size() / 2].x, xn;
+    gust::Vec<double, 3> u(9.9, 0.1, -0.05);
+    gust::mpc::ShootingModel<double>::MatXX A;
+    gust::mpc::ShootingModel<double>::MatXU B;
+    const Eigen::Vector3d a(0.5, 0, 0);
+    const int reps = 20000;
+    double sink = 0;
+    auto t0 = Clock::now();
+    for (int i = 0; i < reps; ++i) {
+      x(0) += 1e-9;
+      m.step(x, u, a, xn, A, B);
+      sink += A(3, 6);
+    }
+    const double structured = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / reps;
+    t0 = Clock::now();
+    for (int i = 0; i < reps; ++i) {
+      x(0) += 1e-9;
+      m.step_dense(x, u, a, xn, A, B);
+      sink += A(3, 6);
+    }
+    const double dense = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / reps;
+    std::printf("RK4 step with sensitivities: structured %.0f ns, dense %.0f ns (checksum %.3g)\n", structured, dense, sink);
+  }
+
+#if defined(GUST_WITH_IPOPT)
+  std::printf("same NLP, cold start, every 25th input (full SQP vs Ipopt with the GN Hessian):\n");
+  for (bool s : {false, true}) {
+    auto cfg = MpcConfig<double>::hummingbird();
+    cfg.soft.enabled = s;
+    gust::mpc::SqpOptions<double> opt;
+    opt.mode = SqpMode::kFull;
+    opt.max_iter = 200;
+    opt.accept_unconverged = true;
+    std::vector<double> t_sqp, t_ip;
+    double du_max = 0;
+    int n = 0;
+    LandingReference ref;
+    auto run = [&](auto tag) {
+      constexpr int G = decltype(tag)::value;
+      gust::mpc::SqpSolver<double, G> sqp(cfg, opt);
+      gust::mpc::IpoptReference<G> ip(cfg);
+      gust::mpc::OcpData<double, G> data(cfg.N);
+      for (size_t i = 0; i < seq.size(); i += 25) {
+        const Sample& smp = seq[i];
+        ref.t0 = smp.t;
+        data.a_ext = smp.f / cfg.mass;
+        for (int k = 0; k <= cfg.N; ++k) data.set_stage(k, ref.reference_at(k * cfg.Ts), smp.x(8), cfg);
+        sqp.reset();
+        auto t0 = Clock::now();
+        sqp.solve(data, smp.x);
+        t_sqp.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+        t0 = Clock::now();
+        const auto r = ip.solve(data, smp.x);
+        t_ip.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+        for (int k = 0; k < cfg.N; ++k)
+          du_max = std::max(du_max, (sqp.solution().u[static_cast<size_t>(k)] - r.solution.u[static_cast<size_t>(k)]).cwiseAbs().maxCoeff());
+        ++n;
+      }
+    };
+    if (s) run(std::integral_constant<int, 2>{});
+    else run(std::integral_constant<int, 0>{});
+    const Summary a = summarize(t_sqp), b = summarize(t_ip);
+    std::printf("  %-5s %d NLPs: full SQP median %8.1f us, Ipopt median %9.1f us, ratio Ipopt/SQP %.1f; max|du| %.1e\n",
+                s ? "soft" : "plain", n, a.median, b.median, b.median / a.median, du_max);
+  }
+#endif
+  return 0;
+}

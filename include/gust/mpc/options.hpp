@@ -1,0 +1,60 @@
+// Options of the MPC's SQP (the "options" part of the solver split): real-time iteration or
+// full SQP, KKT tolerances, the merit line search, fallback policy and the QP's own options.
+// Validated once, at construction.
+#pragma once
+
+#include <type_traits>
+
+#include "gust/core/validate.hpp"
+#include "gust/mpc/ocp.hpp"
+#include "gust/mpc/qp/options.hpp"
+
+namespace gust::mpc {
+
+template <typename Scalar = double>
+struct SqpOptions {
+  static constexpr Scalar default_tol() noexcept {
+    return std::is_same_v<Scalar, float> ? Scalar(1e-3) : Scalar(1e-8);
+  }
+  SqpMode mode = SqpMode::kRealTimeIteration;
+  int max_iter = 50;                ///< full SQP: QP solves per call
+  Scalar tol_stat = default_tol();  ///< full SQP termination (absolute, ∞-norms)
+  Scalar tol_eq = default_tol();
+  Scalar tol_ineq = default_tol();
+  Scalar tol_comp = default_tol();
+  Scalar armijo = Scalar(1e-4);     ///< sufficient decrease of the ℓ1 merit
+  Scalar backtrack = Scalar(0.5);   ///< step reduction per rejected trial
+  int max_line_search = 30;         ///< trials per iteration before kMinStep
+  Scalar merit_margin = Scalar(1.1);  ///< μ ≥ merit_margin · ‖π‖∞ (the ℓ1 penalty weight)
+  /// Full SQP: on kMaxIter / kMinStep use the last (finite) iterate instead of falling back.
+  bool accept_unconverged = false;
+  /// Real-time iteration: evaluate the NLP KKT residual of the linearisation point in prepare().
+  bool rti_kkt = true;
+  /// The QP's options; the defaults tighten its tolerances by 100 (the NLP's KKT tolerance
+  /// cannot be met with less accurate steps: an input bound violated by δ leaves a
+  /// complementarity error λ δ and a stationarity error 2R δ in the next linearisation).
+  QpOptions<Scalar> qp = default_qp_options();
+  static QpOptions<Scalar> default_qp_options() {
+    QpOptions<Scalar> q;
+    q.tol_stat = q.tol_eq = q.tol_ineq = q.tol_comp = default_tol() / Scalar(100);
+    q.max_iter_active_set = 100;  // cold starts far from the solution need more than 30
+    return q;
+  }
+
+  Validation validate() const {
+    Validation v("sqp_options");
+    v.require(max_iter >= 1, "max_iter", "must be >= 1")
+        .positive("tol_stat", static_cast<double>(tol_stat))
+        .positive("tol_eq", static_cast<double>(tol_eq))
+        .positive("tol_ineq", static_cast<double>(tol_ineq))
+        .positive("tol_comp", static_cast<double>(tol_comp))
+        .in_range("armijo", static_cast<double>(armijo), 1e-12, 0.5)
+        .in_range("backtrack", static_cast<double>(backtrack), 0.05, 0.95)
+        .require(max_line_search >= 1, "max_line_search", "must be >= 1")
+        .in_range("merit_margin", static_cast<double>(merit_margin), 1.0, 1e6);
+    v.merge(qp.validate());
+    return v;
+  }
+};
+
+}  // namespace gust::mpc
