@@ -9,9 +9,10 @@
 //   * structured vs dense RK4 sensitivities.
 // `--callgrind CALLS [--soft]` runs a fixed RTI sequence and nothing else, split into
 // bench_setup (shift, references), bench_prepare and bench_feedback, so that
-//   valgrind --tool=callgrind --toggle-collect='bench_setup*' --toggle-collect='bench_prepare*' \
-//            --toggle-collect='bench_feedback*' ./gust_bench_mpc --callgrind 400
-// gives repeatable instruction counts per call and per phase (callgrind_annotate --inclusive=yes).
+//   valgrind --tool=callgrind --toggle-collect='bench_setup*' --toggle-collect='bench_prepare*'
+//            --toggle-collect='bench_feedback*' ./gust_bench_mpc --callgrind 400     (one line)
+// gives repeatable instruction counts per call and per phase (callgrind_annotate --inclusive=yes);
+// `--qp-tol T` overrides the QP tolerances of that run.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -191,12 +192,14 @@ double rti_iteration_us(int N, int reps) {
 
 // Callgrind mode: the controller's RTI call split into three non-inlined phases.
 struct Rti {
-  explicit Rti(bool soft) {
+  Rti(bool soft, double qp_tol) {
     cfg.soft.enabled = soft;
+    gust::mpc::SqpOptions<double> opt;
+    if (qp_tol > 0) opt.qp.tol_stat = opt.qp.tol_eq = opt.qp.tol_ineq = opt.qp.tol_comp = qp_tol;
     if (soft)
-      s2.emplace(cfg);
+      s2.emplace(cfg, opt);
     else
-      s0.emplace(cfg);
+      s0.emplace(cfg, opt);
   }
   MpcConfig<double> cfg = MpcConfig<double>::hummingbird();
   std::optional<gust::mpc::SqpSolver<double, 0>> s0;
@@ -245,10 +248,12 @@ int main(int argc, char** argv) {
   const char* csv = nullptr;
   int callgrind_calls = 0;
   bool soft = false;
+  double qp_tol = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     else if (!std::strcmp(argv[i], "--callgrind") && i + 1 < argc) callgrind_calls = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--soft")) soft = true;
+    else if (!std::strcmp(argv[i], "--qp-tol") && i + 1 < argc) qp_tol = std::atof(argv[++i]);
   }
   const std::vector<Sample> seq = csv != nullptr ? read_csv(csv) : synthetic_landing(600);
   if (seq.empty()) {
@@ -256,7 +261,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (callgrind_calls > 0) {
-    Rti r(soft);
+    Rti r(soft, qp_tol);
     return soft ? callgrind_run(*r.s2, r.d2, seq, callgrind_calls, r) : callgrind_run(*r.s0, r.d0, seq, callgrind_calls, r);
   }
   std::printf("gust MPC benchmark: %zu closed-loop inputs (%s), N = 20, Ts = 0.1 s\n", seq.size(),

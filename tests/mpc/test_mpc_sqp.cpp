@@ -149,7 +149,10 @@ TEST_CASE("mpc sqp: repeated real-time iterations converge to the full SQP solut
       constexpr int G = decltype(tag)::value;
       const auto cfg = config_for(G);
       SqpSolver<double, G> full(cfg, full_options());
-      SqpSolver<double, G> rti(cfg);  // default: real-time iteration
+      SqpOptions<double> rti_opt;  // default: real-time iteration
+      // Accurate QPs, so that the RTI fixed point is resolved to the NLP tolerance.
+      rti_opt.qp.tol_stat = rti_opt.qp.tol_eq = rti_opt.qp.tol_ineq = rti_opt.qp.tol_comp = 1e-10;
+      SqpSolver<double, G> rti(cfg, rti_opt);
       OcpData<double, G> data(cfg.N);
       for (int i = 0; i < 8; ++i) {
         const auto in = gust_test::random_instance(rng, i);
@@ -187,6 +190,7 @@ TEST_CASE("mpc sqp: one RTI from the converged solution stays there", "[mpc][sqp
   const auto u_full = sqp.solution().u;
   auto opt = full_options();
   opt.mode = SqpMode::kRealTimeIteration;
+  opt.qp.tol_stat = opt.qp.tol_eq = opt.qp.tol_ineq = opt.qp.tol_comp = 1e-10;
   REQUIRE(sqp.set_options(opt) == gust::Status::kOk);
   REQUIRE(sqp.prepare(data) == gust::Status::kOk);
   CHECK(sqp.stats().kkt() <= 1e-8);

@@ -3,6 +3,7 @@
 // Validated once, at construction.
 #pragma once
 
+#include <algorithm>
 #include <type_traits>
 
 #include "gust/core/validate.hpp"
@@ -30,14 +31,32 @@ struct SqpOptions {
   bool accept_unconverged = false;
   /// Real-time iteration: evaluate the NLP KKT residual of the linearisation point in prepare().
   bool rti_kkt = true;
-  /// The QP's options; the defaults tighten its tolerances by 100 (the NLP's KKT tolerance
-  /// cannot be met with less accurate steps: an input bound violated by δ leaves a
-  /// complementarity error λ δ and a stationarity error 2R δ in the next linearisation).
+  /// The QP's options (its defaults, except: no residual pass of its own — the SQP evaluates
+  /// the NLP's KKT residual itself, and the QP's would cost a second sweep over all stages in
+  /// the feedback phase, ~60 k instructions at N = 20 — and 100 working-set changes, which cold
+  /// starts far from the solution need).
   QpOptions<Scalar> qp = default_qp_options();
+  /// Full SQP: the QP's tolerances are tightened to this (the NLP's KKT tolerance cannot be met
+  /// with less accurate steps: an input bound violated by δ leaves a complementarity error λδ
+  /// and a stationarity error 2Rδ in the next linearisation). RTI keeps `qp`'s own tolerances.
+  Scalar full_sqp_qp_tol = default_tol() / Scalar(100);
+
   static QpOptions<Scalar> default_qp_options() {
     QpOptions<Scalar> q;
-    q.tol_stat = q.tol_eq = q.tol_ineq = q.tol_comp = default_tol() / Scalar(100);
-    q.max_iter_active_set = 100;  // cold starts far from the solution need more than 30
+    q.max_iter_active_set = 100;
+    q.compute_residuals = false;
+    return q;
+  }
+  /// The QP options used in `mode`.
+  QpOptions<Scalar> qp_for_mode() const {
+    QpOptions<Scalar> q = qp;
+    if (mode == SqpMode::kFull) {
+      using std::min;
+      q.tol_stat = min(q.tol_stat, full_sqp_qp_tol);
+      q.tol_eq = min(q.tol_eq, full_sqp_qp_tol);
+      q.tol_ineq = min(q.tol_ineq, full_sqp_qp_tol);
+      q.tol_comp = min(q.tol_comp, full_sqp_qp_tol);
+    }
     return q;
   }
 
@@ -52,6 +71,7 @@ struct SqpOptions {
         .in_range("backtrack", static_cast<double>(backtrack), 0.05, 0.95)
         .require(max_line_search >= 1, "max_line_search", "must be >= 1")
         .in_range("merit_margin", static_cast<double>(merit_margin), 1.0, 1e6);
+    v.positive("full_sqp_qp_tol", static_cast<double>(full_sqp_qp_tol));
     v.merge(qp.validate());
     return v;
   }

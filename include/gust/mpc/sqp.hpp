@@ -63,7 +63,7 @@ class SqpSolver {
         n_(cfg_.N),
         model_(cfg_.model, cfg_.Ts),
         qp_(n_),
-        qp_solver_(typename QpSolver::Dims{n_}, opt_.qp),
+        qp_solver_(typename QpSolver::Dims{n_}, opt_.qp_for_mode()),
         qp_sol_(n_),
         mult_(n_),
         sol_(n_),
@@ -124,7 +124,7 @@ class SqpSolver {
   Status set_options(const Options& opt) {
     if (!opt.validate().ok()) return Status::kInvalidArgument;
     opt_ = opt;
-    return qp_solver_.set_options(opt_.qp);
+    return qp_solver_.set_options(opt_.qp_for_mode());
   }
 
   /// Forgets the warm start and the fallback plan.
@@ -457,7 +457,8 @@ class SqpSolver {
     // Near the solution the predicted decrease falls below what the QP's tolerance resolves
     // (a soft row's complementarity error of 1e-10 moves J by about as much): increases of the
     // merit at that level are accepted, or the line search would stall the multiplier update.
-    const Scalar noise = std::max(Scalar(100) * std::numeric_limits<Scalar>::epsilon(), opt_.qp.tol_comp) *
+    const Scalar noise = std::max(Scalar(100) * std::numeric_limits<Scalar>::epsilon(),
+                                  qp_solver_.options().tol_comp) *
                          (std::abs(phi0) + Scalar(1));
     Scalar alpha(1);
     for (int t = 0; t < opt_.max_line_search; ++t) {
