@@ -247,8 +247,9 @@ TEST_CASE("mpc controller: no heap allocation in a control call", "[mpc][control
         mpc.compute(in, &sp);
         loop.apply(sp, cfg);
       }
+      const std::size_t allocations = guard.count();  // before Catch2 allocates messages
       INFO(mpc.name() << (mode == SqpMode::kFull ? " full" : " rti"));
-      CHECK(guard.allocations() == 0u);
+      CHECK(allocations == 0u);
     }
   }
 }
@@ -256,8 +257,10 @@ TEST_CASE("mpc controller: no heap allocation in a control call", "[mpc][control
 TEST_CASE("mpc: the allocation counter sees allocations", "[mpc][alloc]") {
   gust_test::AllocationGuard guard;
   std::vector<int> v(100);
-  CHECK(guard.allocations() >= 1u);
+  const std::size_t n = guard.count();
+  CHECK(n >= 1u);
   CHECK(v.size() == 100u);
+  CHECK(gust_test::counting_operators_installed());
 }
 
 TEST_CASE("mpc config: validation names the bad field", "[mpc][config]") {
