@@ -240,7 +240,11 @@ inline bool crossover(const DenseQp& d, const VectorXd& t, const VectorXd& lam, 
     M.block(n + me + a, 0, 1, n) = d.G.row(act[static_cast<size_t>(a)]);
     b(n + me + a) = d.f(act[static_cast<size_t>(a)]);
   }
-  const VectorXd s = M.completeOrthogonalDecomposition().solve(b);
+  const Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(M);
+  VectorXd s = cod.solve(b);
+  // Iterative refinement (the KKT matrix of a degenerate active set is singular but the
+  // system consistent; refinement removes the rounding of the rank decision).
+  for (int r = 0; r < 3; ++r) s += cod.solve(b - M * s);
   const VectorXd zc = s.head(n);
   // Active rows may be linearly dependent (duplicates, equal bounds): the multipliers are then
   // not unique and the crossover's minimum-norm ones may be negative. The point is accepted
@@ -252,8 +256,8 @@ inline bool crossover(const DenseQp& d, const VectorXd& t, const VectorXd& lam, 
   const VectorXd g = d.H * zc + d.h;
   // Project out range(E'): P = I - E'(E E')^-1 E.
   const Eigen::LDLT<MatrixXd> EEt(d.E * d.E.transpose());
-  auto proj = [&](const MatrixXd& M) -> MatrixXd {
-    return M - d.E.transpose() * EEt.solve(d.E * M);
+  auto proj = [&](const MatrixXd& Mat) -> MatrixXd {
+    return Mat - d.E.transpose() * EEt.solve(d.E * Mat);
   };
   MatrixXd Ga(n, na);
   for (int a = 0; a < na; ++a) Ga.col(a) = d.G.row(act[static_cast<size_t>(a)]).transpose();
@@ -271,8 +275,8 @@ inline bool crossover(const DenseQp& d, const VectorXd& t, const VectorXd& lam, 
   for (int a = 0; a < na; ++a)
     tight = std::max(tight, std::abs(d.G.row(act[static_cast<size_t>(a)]).dot(zc) -
                                      d.f(act[static_cast<size_t>(a)])));
-  if (dres < 1e-9 * scale && viol < 1e-10 * zs && tight < 1e-10 * zs &&
-      (d.E * zc - d.e).lpNorm<Eigen::Infinity>() < 1e-10 * zs) {
+  if (dres < 1e-11 * scale && viol < 1e-11 * zs && tight < 1e-11 * zs &&
+      (d.E * zc - d.e).lpNorm<Eigen::Infinity>() < 1e-11 * zs) {
     out.z = zc;
     VectorXd lc = VectorXd::Zero(mi);
     for (int a = 0; a < na; ++a) lc(act[static_cast<size_t>(a)]) = la(a);
@@ -320,9 +324,19 @@ inline DenseSolution dense_solve(const DenseQp& d, int max_iter = 200) {
     if (res < 1e-8 * scale && mu < 1e-11 * scale) out.converged = true;
     // Try the crossover as soon as the active set is likely identified (ill-conditioning
     // may stall the iteration later on degenerate problems).
-    if (mu < 1e-9 * scale && crossover(d, t, lam, scale, out)) {
-      out.converged = true;
-      return out;
+    if (mu < 1e-9 * scale) {
+      // Candidate active sets: t < lam (strictly complementary rows), then "nearly tight"
+      // rows at a few thresholds (weakly active rows, lam ~ t ~ 0). Each candidate is only
+      // accepted with the crossover's KKT certificate, so trying several is safe.
+      bool ok = crossover(d, t, lam, scale, out);
+      for (double c : {1e-6, 1e-5, 1e-8, 1e-4}) {
+        if (ok) break;
+        ok = crossover(d, t, VectorXd::Constant(mi, c * scale), scale, out);
+      }
+      if (ok) {
+        out.converged = true;
+        return out;
+      }
     }
     if (out.converged) break;
     const VectorXd W = lam.cwiseQuotient(t);

@@ -73,6 +73,7 @@ struct ActiveSetStage {
   Vec<Scalar, NG> row_cur = Vec<Scalar, NG>::Zero();
   Vec<Scalar, NX> x_cur = Vec<Scalar, NX>::Zero();  ///< Line-search iterate.
   Vec<Scalar, NU> u_cur = Vec<Scalar, NU>::Zero();
+  Vec<Scalar, NX> pi_cur = Vec<Scalar, NX>::Zero();  ///< Refinement: the point being corrected.
   bool changed = false;  ///< Regimes changed in this iteration (refactorize this stage).
   bool has_alm = false;  ///< Some side is not free (its gradient depends on lam).
   ActiveSetStage() {
@@ -277,6 +278,7 @@ class ActiveSetQp {
     stats.active_set_iterations = newton + 1;
     stats.alm_iterations = outer;
     stats.iterations = newton + 1;
+    if (!refine(stats)) return fail(sol, Status::kMaxIter);
     fill_solution(sol);
     if (!sol.all_finite()) return fail(sol, Status::kQpFailure);
     return finish(sol, Status::kOk);
@@ -715,6 +717,107 @@ class ActiveSetQp {
     return res;
   }
 
+  // Iterative refinement of the final Newton point. The held sides carry the penalty weight
+  // rho (1e6) in the Riccati factorization, which costs about log10(rho) digits: the point's
+  // stationarity residual (with its own multipliers psi'(a)) can then sit at 1e-10..1e-8,
+  // above tight tolerances. A correction step solves the same (already factorized) Newton
+  // system with that residual as the gradient, in delta form, and moves the multipliers along
+  // their pieces (lam += psi'' da, slack += rho da / (rho + Z)), which keeps every piece's
+  // relation exact; the regimes are those of the converged working set. Returns false when
+  // the residual stays above tol_stat after max_refinement corrections. The residual sweep
+  // itself is the stationarity check, so a kOk from the active-set method is never above
+  // tol_stat. It writes the Riccati gradients (prepare() rewrites them).
+  bool refine(QpStats<Scalar>& stats) noexcept {
+    if (opt_.max_refinement < 0) return true;  // check disabled
+    const Problem& qp = *qp_;
+    const Scalar rho = opt_.alm_rho;
+    for (int it = 0;; ++it) {
+      Scalar res(0);
+      for (int k = 0; k <= n_; ++k) {
+        Stage& s = st(k);
+        auto& r = rk_[k];
+        const auto& d = qp[k];
+        if constexpr (NG > 0) nu_g_ = s.cg.lam_new[1] - s.cg.lam_new[0];
+        if (k < n_) {
+          gu_ = d.r + s.cu.lam_new[1] - s.cu.lam_new[0];
+          gu_.noalias() += d.R * r.u;
+          gu_.noalias() += d.S * r.x;
+          gu_.noalias() += d.B.transpose() * r.pi;
+          if constexpr (NG > 0) gu_.noalias() += d.D.transpose() * nu_g_;
+          res = std::max(res, gu_.template lpNorm<Eigen::Infinity>());
+          r.lin_u = gu_;
+        } else {
+          r.lin_u.setZero();
+        }
+        if (k > 0) {
+          gx_ = d.q + s.cx.lam_new[1] - s.cx.lam_new[0] - rk_[k - 1].pi;
+          gx_.noalias() += d.Q * r.x;
+          if (k < n_) {
+            gx_.noalias() += d.S.transpose() * r.u;
+            gx_.noalias() += d.A.transpose() * r.pi;
+          }
+          if constexpr (NG > 0) gx_.noalias() += d.C.transpose() * nu_g_;
+          res = std::max(res, gx_.template lpNorm<Eigen::Infinity>());
+          r.lin_x = gx_;
+        } else {
+          r.lin_x.setZero();
+        }
+        r.lin_g.setZero();
+      }
+      stats.res_stat = res;
+      if (!finite(res)) return false;
+      if (res <= opt_.tol_stat) return true;
+      if (it >= opt_.max_refinement) return false;
+      ++stats.refinements;
+      for (int k = 0; k <= n_; ++k) {
+        Stage& s = st(k);
+        const auto& r = rk_[k];
+        s.x_cur = r.x;
+        s.u_cur = r.u;
+        s.pi_cur = r.pi;
+      }
+      rk_.backward(qp, n_, /*step=*/true);
+      rk_.forward(qp, VecX::Zero(), n_, /*step=*/true);
+      for (int k = 0; k <= n_; ++k) {
+        Stage& s = st(k);
+        auto& r = rk_[k];
+        const auto& d = qp[k];
+        // r.x, r.u, r.pi hold the step.
+        auto move = [rho](auto& c, const auto& dv, int i, Scalar rh, Scalar Z) {
+          for (int sd = 0; sd < 2; ++sd) {
+            const int m = c.regime[sd][static_cast<size_t>(i)];
+            if (m == 0) continue;
+            const Scalar da = sd == 0 ? -dv : dv;
+            c.lam_new[sd](i) += piece_weight(m, rh, Z) * da;
+            (void)rho;
+          }
+        };
+        if (k < n_)
+          for (int i = 0; i < NU; ++i) move(s.cu, r.u(i), i, rho, Scalar(0));
+        if (k > 0)
+          for (int i = 0; i < NX; ++i) move(s.cx, r.x(i), i, rho, Scalar(0));
+        if constexpr (NG > 0) {
+          drow_.noalias() = d.C * r.x;
+          if (k < n_) drow_.noalias() += d.D * r.u;
+          for (int j = 0; j < NG; ++j) {
+            for (int sd = 0; sd < 2; ++sd) {
+              const int m = s.cg.regime[sd][static_cast<size_t>(j)];
+              if (m == 0) continue;
+              const Scalar rj = s.rho_g(j), Z = row_Z(d, j, sd);
+              const Scalar da = sd == 0 ? -drow_(j) : drow_(j);
+              s.cg.lam_new[sd](j) += piece_weight(m, rj, Z) * da;
+              if (m == 2) s.slack[sd](j) += rj * da / (rj + Z);
+            }
+          }
+          s.row += drow_;
+        }
+        r.x += s.x_cur;
+        r.u += s.u_cur;
+        r.pi += s.pi_cur;
+      }
+    }
+  }
+
   void fill_solution(Solution& sol) const noexcept {
     int active = 0;
     for (int k = 0; k <= n_; ++k) {
@@ -766,6 +869,7 @@ class ActiveSetQp {
   bool ready_ = false;
   Vec<Scalar, NU> gu_, du_, tu_;
   Vec<Scalar, NX> gx_, dx_, tx_;
+  Vec<Scalar, NG> nu_g_, drow_;
 };
 
 }  // namespace gust::mpc

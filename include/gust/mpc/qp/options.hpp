@@ -54,6 +54,12 @@ struct QpOptions {
   int max_iter_active_set = 30;  ///< Working-set changes per solve.
   int max_iter_alm = 60;         ///< Multiplier updates per working set (active rows/state bounds).
   int max_iter_ipm = 60;
+  /// Active set: iterative-refinement corrections of the final point when its stationarity
+  /// residual exceeds tol_stat (each: one backward and one forward sweep with the existing
+  /// factorization). The residual is always evaluated (that is the check that makes kOk mean
+  /// "within tol_stat"); -1 skips the check and the refinement (then kOk only certifies the
+  /// primal and complementarity residuals, stationarity is exact up to rounding).
+  int max_refinement = 2;
 
   /// Active set: augmented-Lagrangian penalty for rows and state bounds held at a bound, per
   /// unit row norm. Larger converges in fewer multiplier updates but conditions P worse.
@@ -71,6 +77,7 @@ struct QpOptions {
         .require(max_iter_active_set >= 1, "max_iter_active_set", "must be >= 1")
         .require(max_iter_alm >= 1, "max_iter_alm", "must be >= 1")
         .require(max_iter_ipm >= 1, "max_iter_ipm", "must be >= 1")
+        .require(max_refinement >= -1, "max_refinement", "must be >= -1")
         .positive("alm_rho", static_cast<double>(alm_rho))
         .positive("ipm_mu0", static_cast<double>(ipm_mu0))
         .in_range("ipm_tau", static_cast<double>(ipm_tau), 0.5, 0.999999);

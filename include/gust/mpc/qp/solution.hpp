@@ -30,6 +30,7 @@ struct QpStats {
   int ipm_iterations = 0;
   int active_set_iterations = 0;
   int alm_iterations = 0;     ///< Multiplier updates of rows/state bounds held at a bound.
+  int refinements = 0;        ///< Active set: iterative-refinement corrections of the final point.
   int stages_factorized = 0;  ///< Riccati stage factorizations in solve() (not prepare()).
   int active_constraints = 0;
   Scalar res_stat = Scalar(0);  ///< KKT residuals (infinity norms), if computed.

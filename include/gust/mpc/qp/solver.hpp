@@ -115,6 +115,10 @@ class OcpQpSolver {
     const Problem& qp = *qp_;
     if (opt_.algorithm == QpAlgorithm::kActiveSet) {
       status = prep_status_ == Status::kOk ? as_.solve(x0, sol) : prep_status_;
+      if (status == Status::kOk && opt_.compute_residuals) {
+        kkt_.evaluate(qp, x0, sol);
+        if (!within_tolerances(sol.stats)) status = Status::kMaxIter;
+      }
       if (status != Status::kOk && opt_.fallback_to_ipm) {
         const int as_iters = sol.stats.active_set_iterations;
         status = interior_point(qp, x0, sol);
@@ -131,10 +135,22 @@ class OcpQpSolver {
       sol.x[0] = x0;
       if (status == Status::kOk) status = Status::kQpFailure;
     }
+    if (opt_.compute_residuals) {
+      kkt_.evaluate(qp, x0, sol);
+      // A solver never claims kOk above its tolerances (the algorithms' own tests use their
+      // internal residuals; this is the independent check on the returned point).
+      if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
+    }
     sol.stats.status = status;
-    if (opt_.compute_residuals) kkt_.evaluate(qp, x0, sol);
     has_guess_ = false;
     return status;
+  }
+
+  /// True when the residuals in `s` (as filled by KktEvaluator) meet the options' tolerances.
+  bool within_tolerances(const QpStats<Scalar>& s) const noexcept {
+    return s.res_stat <= opt_.tol_stat && s.res_eq <= opt_.tol_eq &&
+           s.res_ineq <= opt_.tol_ineq && s.res_dual <= opt_.tol_ineq &&
+           s.res_comp <= opt_.tol_comp;
   }
 
   /// prepare(qp) followed by solve(x0); a failed factorization in prepare is handled (and
@@ -161,12 +177,8 @@ class OcpQpSolver {
     // interior point one is only accurate to ~sqrt(mu) (degenerate constraints). It is kept
     // when its worst KKT residual is within the tolerances (with a factor 10 for the rounding
     // of its penalty-weighted Riccati solve) or no worse than the interior point solution's.
-    kkt_.evaluate(qp, x0, sol);
-    const Scalar worst_ipm = std::max({sol.stats.res_stat, sol.stats.res_eq, sol.stats.res_ineq,
-                                       sol.stats.res_dual, sol.stats.res_comp});
-    const Scalar tol = std::max({opt_.tol_stat, opt_.tol_eq, opt_.tol_ineq, opt_.tol_comp});
-    const Scalar accept =
-        status == Status::kOk ? std::max(Scalar(10) * tol, worst_ipm) : Scalar(10) * tol;
+    // The polish is kept only when it meets every tolerance (checked by the independent KKT
+    // evaluator); otherwise the interior point solution stands.
     // First with the interior point multipliers as estimates (usually exact at once), then,
     // if that fails, with the same working set but multipliers restarted from zero.
     for (int attempt = 0; attempt < 2; ++attempt) {
@@ -175,14 +187,12 @@ class OcpQpSolver {
       if (as_.solve(x0, polish_) != Status::kOk) continue;
       kkt_.evaluate(qp, x0, polish_);
       const auto& p = polish_.stats;
-      const Scalar worst_polish =
-          std::max({p.res_stat, p.res_eq, p.res_ineq, p.res_dual, p.res_comp});
 #ifdef GUST_QP_DEBUG
-      std::printf("polish %d: newton %d alm %d worst residual %.2e (ipm %.2e)\n", attempt,
-                  p.active_set_iterations, p.alm_iterations, double(worst_polish),
-                  double(worst_ipm));
+      std::printf("polish %d: newton %d alm %d residuals %.2e %.2e %.2e %.2e %.2e\n", attempt,
+                  p.active_set_iterations, p.alm_iterations, double(p.res_stat),
+                  double(p.res_eq), double(p.res_ineq), double(p.res_dual), double(p.res_comp));
 #endif
-      if (worst_polish <= accept) {
+      if (within_tolerances(p)) {
         const QpStats<Scalar> ipm_stats = sol.stats;
         sol = polish_;
         sol.stats = ipm_stats;
