@@ -192,9 +192,10 @@ double rti_iteration_us(int N, int reps) {
 
 // Callgrind mode: the controller's RTI call split into three non-inlined phases.
 struct Rti {
-  Rti(bool soft, double qp_tol) {
+  Rti(bool soft, double qp_tol, double qp_rho = 0) {
     cfg.soft.enabled = soft;
     gust::mpc::SqpOptions<double> opt;
+    if (qp_rho > 0) opt.qp.alm_rho = qp_rho;
     if (qp_tol > 0) opt.qp.tol_stat = opt.qp.tol_eq = opt.qp.tol_ineq = opt.qp.tol_comp = qp_tol;
     if (soft)
       s2.emplace(cfg, opt);
@@ -248,12 +249,13 @@ int main(int argc, char** argv) {
   const char* csv = nullptr;
   int callgrind_calls = 0;
   bool soft = false;
-  double qp_tol = 0;
+  double qp_tol = 0, qp_rho = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     else if (!std::strcmp(argv[i], "--callgrind") && i + 1 < argc) callgrind_calls = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--soft")) soft = true;
     else if (!std::strcmp(argv[i], "--qp-tol") && i + 1 < argc) qp_tol = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--qp-rho") && i + 1 < argc) qp_rho = std::atof(argv[++i]);
   }
   const std::vector<Sample> seq = csv != nullptr ? read_csv(csv) : synthetic_landing(600);
   if (seq.empty()) {
@@ -261,7 +263,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (callgrind_calls > 0) {
-    Rti r(soft, qp_tol);
+    Rti r(soft, qp_tol, qp_rho);
     return soft ? callgrind_run(*r.s2, r.d2, seq, callgrind_calls, r) : callgrind_run(*r.s0, r.d0, seq, callgrind_calls, r);
   }
   std::printf("gust MPC benchmark: %zu closed-loop inputs (%s), N = 20, Ts = 0.1 s\n", seq.size(),

@@ -171,7 +171,7 @@ class ActiveSetQp {
               Scalar(0), rho));
       if constexpr (NG > 0) {
         s.row = d.C * sol.x[kk];
-        if (k < n_) s.row.noalias() += d.D * sol.u[kk];
+        if (k < n_) s.row.noalias() += d.D.lazyProduct(sol.u[kk]);
         s.cg.lam[0] = sol.lam_g_lb[kk];
         s.cg.lam[1] = sol.lam_g_ub[kk];
         for (int sd = 0; sd < 2; ++sd)
@@ -445,8 +445,8 @@ class ActiveSetQp {
       for (int k = 0; k <= n_; ++k) {
         Stage& s = st(k);
         const auto& d = (*qp_)[k];
-        s.row.noalias() = d.C * rk_[k].x;
-        if (k < n_) s.row.noalias() += d.D * rk_[k].u;
+        s.row.noalias() = d.C.lazyProduct(rk_[k].x);
+        if (k < n_) s.row.noalias() += d.D.lazyProduct(rk_[k].u);
       }
     }
   }
@@ -528,19 +528,19 @@ class ActiveSetQp {
       if (k < n_) {
         du_ = r.u - s.u_cur;
         gu_ = d.r;
-        gu_.noalias() += d.R * s.u_cur;
-        gu_.noalias() += d.S * s.x_cur;
+        gu_.noalias() += d.R.lazyProduct(s.u_cur);
+        gu_.noalias() += d.S.lazyProduct(s.x_cur);
         g += du_.dot(gu_);
-        tu_.noalias() = d.R * du_;
+        tu_.noalias() = d.R.lazyProduct(du_);
         tu_.noalias() += Scalar(2) * (d.S * dx_);
         h += du_.dot(tu_);
       }
       if (k > 0) {
         gx_ = d.q;
-        gx_.noalias() += d.Q * s.x_cur;
-        if (k < n_) gx_.noalias() += d.S.transpose() * s.u_cur;
+        gx_.noalias() += d.Q.lazyProduct(s.x_cur);
+        if (k < n_) gx_.noalias() += d.S.transpose().lazyProduct(s.u_cur);
         g += dx_.dot(gx_);
-        tx_.noalias() = d.Q * dx_;
+        tx_.noalias() = d.Q.lazyProduct(dx_);
         h += dx_.dot(tx_);
       }
       for (int sd = 0; sd < 2; ++sd) {
@@ -740,10 +740,10 @@ class ActiveSetQp {
         if constexpr (NG > 0) nu_g_ = s.cg.lam_new[1] - s.cg.lam_new[0];
         if (k < n_) {
           gu_ = d.r + s.cu.lam_new[1] - s.cu.lam_new[0];
-          gu_.noalias() += d.R * r.u;
-          gu_.noalias() += d.S * r.x;
-          gu_.noalias() += d.B.transpose() * r.pi;
-          if constexpr (NG > 0) gu_.noalias() += d.D.transpose() * nu_g_;
+          gu_.noalias() += d.R.lazyProduct(r.u);
+          gu_.noalias() += d.S.lazyProduct(r.x);
+          gu_.noalias() += d.B.transpose().lazyProduct(r.pi);
+          if constexpr (NG > 0) gu_.noalias() += d.D.transpose().lazyProduct(nu_g_);
           res = std::max(res, gu_.template lpNorm<Eigen::Infinity>());
           r.lin_u = gu_;
         } else {
@@ -751,12 +751,12 @@ class ActiveSetQp {
         }
         if (k > 0) {
           gx_ = d.q + s.cx.lam_new[1] - s.cx.lam_new[0] - rk_[k - 1].pi;
-          gx_.noalias() += d.Q * r.x;
+          gx_.noalias() += d.Q.lazyProduct(r.x);
           if (k < n_) {
-            gx_.noalias() += d.S.transpose() * r.u;
-            gx_.noalias() += d.A.transpose() * r.pi;
+            gx_.noalias() += d.S.transpose().lazyProduct(r.u);
+            gx_.noalias() += d.A.transpose().lazyProduct(r.pi);
           }
-          if constexpr (NG > 0) gx_.noalias() += d.C.transpose() * nu_g_;
+          if constexpr (NG > 0) gx_.noalias() += d.C.transpose().lazyProduct(nu_g_);
           res = std::max(res, gx_.template lpNorm<Eigen::Infinity>());
           r.lin_x = gx_;
         } else {
@@ -797,8 +797,8 @@ class ActiveSetQp {
         if (k > 0)
           for (int i = 0; i < NX; ++i) move(s.cx, r.x(i), i, rho, Scalar(0));
         if constexpr (NG > 0) {
-          drow_.noalias() = d.C * r.x;
-          if (k < n_) drow_.noalias() += d.D * r.u;
+          drow_.noalias() = d.C.lazyProduct(r.x);
+          if (k < n_) drow_.noalias() += d.D.lazyProduct(r.u);
           for (int j = 0; j < NG; ++j) {
             for (int sd = 0; sd < 2; ++sd) {
               const int m = s.cg.regime[sd][static_cast<size_t>(j)];

@@ -341,8 +341,8 @@ class InteriorPointQp {
       for (int i = 0; i < NU; ++i) s.u(i) = std::min(std::max(s.u(i), d.u_lb(i)), d.u_ub(i));
       s.pi = (guess != nullptr && guess->pi[kk].allFinite()) ? guess->pi[kk] : VecX::Zero();
       st(k + 1).x = d.b;
-      st(k + 1).x.noalias() += d.A * s.x;
-      st(k + 1).x.noalias() += d.B * s.u;
+      st(k + 1).x.noalias() += d.A.lazyProduct(s.x);
+      st(k + 1).x.noalias() += d.B.lazyProduct(s.u);
     }
     st(n_).u.setZero();
     st(n_).pi.setZero();
@@ -361,7 +361,7 @@ class InteriorPointQp {
       }
       if constexpr (NG > 0) {
         s.row = d.C * s.x;
-        if (k < n_) s.row.noalias() += d.D * s.u;
+        if (k < n_) s.row.noalias() += d.D.lazyProduct(s.u);
         for (int sd = 0; sd < 2; ++sd)
           for (int j = 0; j < NG; ++j) {
             const Scalar y = sd == 0 ? s.row(j) : -s.row(j);
@@ -417,7 +417,7 @@ class InteriorPointQp {
       const auto& d = qp[k];
       if constexpr (NG > 0) {
         s.row = d.C * s.x;
-        if (k < n_) s.row.noalias() += d.D * s.u;
+        if (k < n_) s.row.noalias() += d.D.lazyProduct(s.u);
         nu_g_ = s.cg.lam[1] - s.cg.lam[0] + s.nu_g;
         s.c_g = s.eq_g.cwiseProduct(s.row - s.beq_g);
         r.prim = max(r.prim, s.c_g.template lpNorm<Eigen::Infinity>());
@@ -443,10 +443,10 @@ class InteriorPointQp {
         s.c_u = s.eq_u.cwiseProduct(s.u - s.beq_u);
         r.prim = max(r.prim, s.c_u.template lpNorm<Eigen::Infinity>());
         s.rd_u = d.r + s.cu.lam[1] - s.cu.lam[0] + s.nu_u;
-        s.rd_u.noalias() += d.R * s.u;
-        s.rd_u.noalias() += d.S * s.x;
-        s.rd_u.noalias() += d.B.transpose() * s.pi;
-        if constexpr (NG > 0) s.rd_u.noalias() += d.D.transpose() * nu_g_;
+        s.rd_u.noalias() += d.R.lazyProduct(s.u);
+        s.rd_u.noalias() += d.S.lazyProduct(s.x);
+        s.rd_u.noalias() += d.B.transpose().lazyProduct(s.pi);
+        if constexpr (NG > 0) s.rd_u.noalias() += d.D.transpose().lazyProduct(nu_g_);
         r.stat = max(r.stat, s.rd_u.template lpNorm<Eigen::Infinity>());
         r.lam_scale = max(r.lam_scale, d.r.template lpNorm<Eigen::Infinity>());
       }
@@ -456,12 +456,12 @@ class InteriorPointQp {
         s.c_x = s.eq_x.cwiseProduct(s.x - s.beq_x);
         r.prim = max(r.prim, s.c_x.template lpNorm<Eigen::Infinity>());
         s.rd_x = d.q + s.cx.lam[1] - s.cx.lam[0] + s.nu_x - st(k - 1).pi;
-        s.rd_x.noalias() += d.Q * s.x;
+        s.rd_x.noalias() += d.Q.lazyProduct(s.x);
         if (k < n_) {
-          s.rd_x.noalias() += d.S.transpose() * s.u;
-          s.rd_x.noalias() += d.A.transpose() * s.pi;
+          s.rd_x.noalias() += d.S.transpose().lazyProduct(s.u);
+          s.rd_x.noalias() += d.A.transpose().lazyProduct(s.pi);
         }
-        if constexpr (NG > 0) s.rd_x.noalias() += d.C.transpose() * nu_g_;
+        if constexpr (NG > 0) s.rd_x.noalias() += d.C.transpose().lazyProduct(nu_g_);
         r.stat = max(r.stat, s.rd_x.template lpNorm<Eigen::Infinity>());
         r.lam_scale = max(r.lam_scale, d.q.template lpNorm<Eigen::Infinity>());
       }
@@ -575,7 +575,7 @@ class InteriorPointQp {
     }
     if constexpr (NG > 0) {
       s.drow = d.C * r.x;
-      if (k < n_) s.drow.noalias() += d.D * r.u;
+      if (k < n_) s.drow.noalias() += d.D.lazyProduct(r.u);
       s.dnu_g = s.rho_g.cwiseProduct(s.eq_g.cwiseProduct(s.drow + s.c_g));
       for (int sd = 0; sd < 2; ++sd) {
         const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);

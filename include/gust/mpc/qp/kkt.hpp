@@ -43,18 +43,18 @@ class KktEvaluator {
       row_ = d.C * x;
       if (k < N) {
         const auto& u = sol.u[static_cast<size_t>(k)];
-        row_.noalias() += d.D * u;
+        row_.noalias() += d.D.lazyProduct(u);
         // Stationarity in u_k.
         gu_ = d.r + sol.lam_u_ub[static_cast<size_t>(k)] - sol.lam_u_lb[static_cast<size_t>(k)];
-        gu_.noalias() += d.R * u;
-        gu_.noalias() += d.S * x;
-        gu_.noalias() += d.B.transpose() * sol.pi[static_cast<size_t>(k)];
-        if constexpr (NG > 0) gu_.noalias() += d.D.transpose() * nu_g_;
+        gu_.noalias() += d.R.lazyProduct(u);
+        gu_.noalias() += d.S.lazyProduct(x);
+        gu_.noalias() += d.B.transpose().lazyProduct(sol.pi[static_cast<size_t>(k)]);
+        if constexpr (NG > 0) gu_.noalias() += d.D.transpose().lazyProduct(nu_g_);
         r_stat = max(r_stat, gu_.template lpNorm<Eigen::Infinity>());
         // Dynamics.
         dx_ = d.b - sol.x[static_cast<size_t>(k + 1)];
-        dx_.noalias() += d.A * x;
-        dx_.noalias() += d.B * u;
+        dx_.noalias() += d.A.lazyProduct(x);
+        dx_.noalias() += d.B.lazyProduct(u);
         r_eq = max(r_eq, dx_.template lpNorm<Eigen::Infinity>());
         box(u, d.u_lb, d.u_ub, sol.lam_u_lb[static_cast<size_t>(k)],
             sol.lam_u_ub[static_cast<size_t>(k)]);
@@ -65,12 +65,12 @@ class KktEvaluator {
         // Stationarity in x_k (x_0 is a parameter).
         gx_ = d.q + sol.lam_x_ub[static_cast<size_t>(k)] - sol.lam_x_lb[static_cast<size_t>(k)] -
               sol.pi[static_cast<size_t>(k - 1)];
-        gx_.noalias() += d.Q * x;
+        gx_.noalias() += d.Q.lazyProduct(x);
         if (k < N) {
-          gx_.noalias() += d.S.transpose() * sol.u[static_cast<size_t>(k)];
-          gx_.noalias() += d.A.transpose() * sol.pi[static_cast<size_t>(k)];
+          gx_.noalias() += d.S.transpose().lazyProduct(sol.u[static_cast<size_t>(k)]);
+          gx_.noalias() += d.A.transpose().lazyProduct(sol.pi[static_cast<size_t>(k)]);
         }
-        if constexpr (NG > 0) gx_.noalias() += d.C.transpose() * nu_g_;
+        if constexpr (NG > 0) gx_.noalias() += d.C.transpose().lazyProduct(nu_g_);
         r_stat = max(r_stat, gx_.template lpNorm<Eigen::Infinity>());
         box(x, d.x_lb, d.x_ub, sol.lam_x_lb[static_cast<size_t>(k)],
             sol.lam_x_ub[static_cast<size_t>(k)]);

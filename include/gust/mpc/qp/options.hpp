@@ -51,7 +51,7 @@ struct QpOptions {
   /// Compute the KKT residuals and objective into the solution's stats after each solve.
   bool compute_residuals = true;
 
-  int max_iter_active_set = 30;  ///< Working-set changes per solve.
+  int max_iter_active_set = 100;  ///< Working-set changes per solve (cold random QPs: up to ~50).
   int max_iter_alm = 60;         ///< Multiplier updates per working set (active rows/state bounds).
   int max_iter_ipm = 60;
   /// Active set: iterative-refinement corrections of the final point when its stationarity
@@ -63,7 +63,7 @@ struct QpOptions {
 
   /// Active set: augmented-Lagrangian penalty for rows and state bounds held at a bound, per
   /// unit row norm. Larger converges in fewer multiplier updates but conditions P worse.
-  Scalar alm_rho = Scalar(1e6);
+  Scalar alm_rho = Scalar(1e8);
   /// Interior point: initial complementarity and fraction-to-boundary factor.
   Scalar ipm_mu0 = Scalar(1);
   Scalar ipm_tau = Scalar(0.995);

@@ -126,7 +126,7 @@ class Riccati {
       const auto& P1 = st_[static_cast<size_t>(k + 1)].P;
       PA_.noalias() = P1.lazyProduct(d.A);
       PB_.noalias() = P1.lazyProduct(d.B);
-      s.Pb.noalias() = P1 * d.b;
+      s.Pb.noalias() = P1.lazyProduct(d.b);
       s.Huu = d.R;
       s.Huu.diagonal() += s.diag_u;
       s.Huu.noalias() += d.B.transpose().lazyProduct(PB_);
@@ -190,7 +190,7 @@ class Riccati {
       Stage& s = st_[static_cast<size_t>(n_)];
       const auto& d = qp[n_];
       s.p = data * d.q + s.lin_x;
-      if constexpr (NG > 0) s.p.noalias() += d.C.transpose() * s.lin_g;
+      if constexpr (NG > 0) s.p.noalias() += d.C.transpose().lazyProduct(s.lin_g);
       k_top = n_ - 1;
     }
     for (int k = k_top; k >= 0; --k) {
@@ -198,17 +198,17 @@ class Riccati {
       const auto& d = qp[k];
       e_ = data * s.Pb + st_[static_cast<size_t>(k + 1)].p;
       s.kff = data * d.r + s.lin_u;
-      s.kff.noalias() += d.B.transpose() * e_;
-      if constexpr (NG > 0) s.kff.noalias() += d.D.transpose() * s.lin_g;
+      s.kff.noalias() += d.B.transpose().lazyProduct(e_);
+      if constexpr (NG > 0) s.kff.noalias() += d.D.transpose().lazyProduct(s.lin_g);
       if (k > 0) {
         s.p = data * d.q + s.lin_x;
-        s.p.noalias() += d.A.transpose() * e_;
-        if constexpr (NG > 0) s.p.noalias() += d.C.transpose() * s.lin_g;
+        s.p.noalias() += d.A.transpose().lazyProduct(e_);
+        if constexpr (NG > 0) s.p.noalias() += d.C.transpose().lazyProduct(s.lin_g);
       }
       forward_subst(s.L, s.kff);
       backward_subst(s.L, s.kff);
       s.kff = -s.kff;
-      if (k > 0) s.p.noalias() += s.G.transpose() * s.kff;
+      if (k > 0) s.p.noalias() += s.G.transpose().lazyProduct(s.kff);
     }
   }
 
@@ -221,15 +221,15 @@ class Riccati {
       Stage& s1 = st_[static_cast<size_t>(k + 1)];
       const auto& d = qp[k];
       s.u = s.kff;
-      s.u.noalias() += s.K * s.x;
+      s.u.noalias() += s.K.lazyProduct(s.x);
       if (step)
         s1.x.setZero();
       else
         s1.x = d.b;
-      s1.x.noalias() += d.A * s.x;
-      s1.x.noalias() += d.B * s.u;
+      s1.x.noalias() += d.A.lazyProduct(s.x);
+      s1.x.noalias() += d.B.lazyProduct(s.u);
       s.pi = s1.p;
-      s.pi.noalias() += s1.P * s1.x;
+      s.pi.noalias() += s1.P.lazyProduct(s1.x);
     }
   }
 
