@@ -278,9 +278,12 @@ class ActiveSetQp {
     stats.active_set_iterations = newton + 1;
     stats.alm_iterations = outer;
     stats.iterations = newton + 1;
-    if (!refine(stats)) return fail(sol, Status::kMaxIter);
+    if (!refine(stats)) return fail(sol, finite(stats.res_stat) ? Status::kMaxIter : Status::kQpFailure);
     fill_solution(sol);
-    if (!sol.all_finite()) return fail(sol, Status::kQpFailure);
+    // A finite stationarity residual (refine) involves every x_k (k >= 1), u_k, pi_k and
+    // multiplier, and the slacks follow from finite row values: the solution is finite, and
+    // the separate finiteness pass (~11 k instructions at N = 20) is only needed without it.
+    if (opt_.max_refinement < 0 && !sol.all_finite()) return fail(sol, Status::kQpFailure);
     return finish(sol, Status::kOk);
   }
 

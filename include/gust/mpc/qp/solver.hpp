@@ -113,14 +113,17 @@ class OcpQpSolver {
       return status;
     }
     const Problem& qp = *qp_;
+    bool evaluated = false;
     if (opt_.algorithm == QpAlgorithm::kActiveSet) {
       status = prep_status_ == Status::kOk ? as_.solve(x0, sol) : prep_status_;
       if (status == Status::kOk && opt_.compute_residuals) {
         kkt_.evaluate(qp, x0, sol);
+        evaluated = true;
         if (!within_tolerances(sol.stats)) status = Status::kMaxIter;
       }
       if (status != Status::kOk && opt_.fallback_to_ipm) {
         const int as_iters = sol.stats.active_set_iterations;
+        evaluated = false;
         status = interior_point(qp, x0, sol);
         sol.stats.fallback = true;
         sol.stats.active_set_iterations += as_iters;
@@ -130,13 +133,17 @@ class OcpQpSolver {
     } else {
       status = interior_point(qp, x0, sol);
     }
-    if (!sol.all_finite()) {
+    // The active-set method's kOk (with its residual check) already implies a finite solution.
+    const bool known_finite = status == Status::kOk && !sol.stats.fallback &&
+                              opt_.algorithm == QpAlgorithm::kActiveSet && opt_.max_refinement >= 0;
+    if (!known_finite && !sol.all_finite()) {
       sol.set_zero();
       sol.x[0] = x0;
       if (status == Status::kOk) status = Status::kQpFailure;
+      evaluated = false;
     }
     if (opt_.compute_residuals) {
-      kkt_.evaluate(qp, x0, sol);
+      if (!evaluated) kkt_.evaluate(qp, x0, sol);
       // A solver never claims kOk above its tolerances (the algorithms' own tests use their
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
