@@ -7,10 +7,11 @@
 //   gust_bench_qp                      timing table: N = 10, 20, 40, 80; active set (prepare
 //                                      and solve timed separately) and interior point
 //   gust_bench_qp --callgrind CALLS [--N n] [--soft] [--ipm]
-//                                      a fixed sequence for valgrind --tool=callgrind; the
-//                                      inclusive costs of qp_prepare / qp_feedback / qp_fill
-//                                      (callgrind_annotate --inclusive=yes) are the per-phase
-//                                      instruction counts, divided by CALLS.
+//                                      a fixed sequence for valgrind --tool=callgrind
+//                                      --toggle-collect='*qp_prepare*'
+//                                      --toggle-collect='*qp_feedback*'; the inclusive costs
+//                                      (callgrind_annotate --inclusive=yes) divided by CALLS
+//                                      are the per-phase instruction counts.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,10 +21,6 @@
 
 #include "gust/mpc/qp/qp.hpp"
 #include "mpc/hover_qp_model.hpp"
-
-#if defined(GUST_HAVE_CALLGRIND_H)
-#include <valgrind/callgrind.h>
-#endif
 
 namespace {
 
@@ -151,14 +148,8 @@ int main(int argc, char** argv) {
   }
   const auto alg = ipm ? gust::mpc::QpAlgorithm::kInteriorPoint : gust::mpc::QpAlgorithm::kActiveSet;
   if (callgrind_calls > 0) {
-#if defined(GUST_HAVE_CALLGRIND_H)
-    CALLGRIND_ZERO_STATS;
-#endif
     const Series s = soft ? run<2>(N, alg, callgrind_calls, false, false)
                           : run<0>(N, alg, callgrind_calls, false, false);
-#if defined(GUST_HAVE_CALLGRIND_H)
-    CALLGRIND_DUMP_STATS_AT("qp sequence");
-#endif
     std::printf("%s, %s, N=%d: %d calls, iterations/call %.2f, multiplier updates/call %.2f, "
                 "fallbacks %d, failures %d\n",
                 ipm ? "interior point" : "active set", soft ? "soft corridor" : "input bounds only",
