@@ -37,25 +37,40 @@ using gust::mpc::MpcConfig;
 using gust::mpc::SqpMode;
 using VecX = gust::Vec<double, 9>;
 
-// The landing path: from 3 m down to the ground at 0.5 m/s, straight down (tangent −z).
+struct Sample {
+  double t;
+  VecX x;  // p v (roll pitch yaw)
+  Eigen::Vector3d f;
+  Eigen::Vector3d p_ref = Eigen::Vector3d::Zero(), v_ref = Eigen::Vector3d::Zero();
+};
+
+// Recorded references (a gust_sim CSV), or null: the built-in landing path.
+const std::vector<Sample>* g_recorded = nullptr;
+
+// The landing path: from 3 m down to the ground at 0.5 m/s, straight down (tangent −z); or,
+// when replaying a gust_sim log, the recorded reference at t0 extrapolated at its velocity.
 class LandingReference final : public gust::ReferenceSource<double> {
  public:
   double t0 = 0.0;
   gust::PositionReference<double> reference_at(double tau) const noexcept override {
     const double t = t0 + tau;
     gust::PositionReference<double> r;
+    r.tangent_W = Eigen::Vector3d(0, 0, -1);
+    if (g_recorded != nullptr) {
+      const auto& seq = *g_recorded;
+      auto it = std::upper_bound(seq.begin(), seq.end(), t0,
+                                 [](double v, const Sample& s) { return v < s.t; });
+      const Sample& s = it == seq.begin() ? seq.front() : *(it - 1);
+      r.p_W = s.p_ref + tau * s.v_ref;
+      r.v_W = s.v_ref;
+      if (s.v_ref.norm() > 1e-6) r.tangent_W = s.v_ref.normalized();
+      return r;
+    }
     const double z = std::max(0.2, 3.0 - 0.5 * t);
     r.p_W = Eigen::Vector3d(0, 0, z);
     r.v_W = Eigen::Vector3d(0, 0, z > 0.2 ? -0.5 : 0.0);
-    r.tangent_W = Eigen::Vector3d(0, 0, -1);
     return r;
   }
-};
-
-struct Sample {
-  double t;
-  VecX x;  // p v (roll pitch yaw)
-  Eigen::Vector3d f;
 };
 
 // Fan gust between z = 1 and 2 m: a lateral force (like a 10 m/s jet on a 0.7 kg vehicle).
@@ -97,15 +112,55 @@ std::vector<Sample> synthetic_landing(int calls) {
   return seq;
 }
 
+// Two formats: the plain one (no header needed: t,px,py,pz,vx,vy,vz,roll,pitch,yaw,fx,fy,fz)
+// with the built-in landing references, or a gust_sim log (header with p_meas_x, v_meas_x,
+// att_meas_roll, f_ext_est_x, p_ref_x, v_ref_x, ...: measured state, estimated force and the
+// recorded references are replayed).
 std::vector<Sample> read_csv(const char* path) {
   std::vector<Sample> seq;
   std::ifstream in(path);
   std::string line;
+  std::vector<int> col;  // gust_sim log: column of each needed field
+  const char* names[] = {"t",           "p_meas_x",     "p_meas_y",    "p_meas_z",   "v_meas_x",
+                         "v_meas_y",    "v_meas_z",     "att_meas_roll", "att_meas_pitch",
+                         "att_meas_yaw", "f_ext_est_x", "f_ext_est_y", "f_ext_est_z", "p_ref_x",
+                         "p_ref_y",     "p_ref_z",      "v_ref_x",     "v_ref_y",    "v_ref_z"};
   while (std::getline(in, line)) {
-    if (line.empty() || !(std::isdigit(static_cast<unsigned char>(line[0])) || line[0] == '-')) continue;
+    if (line.empty()) continue;
+    if (!(std::isdigit(static_cast<unsigned char>(line[0])) || line[0] == '-')) {
+      if (line.find("p_meas_x") == std::string::npos) continue;
+      std::vector<std::string> head;
+      std::stringstream hs(line);
+      std::string h;
+      while (std::getline(hs, h, ',')) head.push_back(h);
+      col.clear();
+      for (const char* n : names) {
+        const auto f = std::find(head.begin(), head.end(), std::string(n));
+        col.push_back(f == head.end() ? -1 : static_cast<int>(f - head.begin()));
+      }
+      if (std::find(col.begin(), col.end(), -1) != col.end()) {
+        std::fprintf(stderr, "%s: missing columns for a gust_sim log\n", path);
+        return {};
+      }
+      continue;
+    }
     std::replace(line.begin(), line.end(), ',', ' ');
     std::istringstream ss(line);
     Sample s;
+    if (!col.empty()) {
+      std::vector<double> v;
+      double d;
+      while (ss >> d) v.push_back(d);
+      auto at = [&](size_t i) { return v[static_cast<size_t>(col[i])]; };
+      if (v.size() < 19) continue;
+      s.t = at(0);
+      for (int i = 0; i < 9; ++i) s.x(i) = at(static_cast<size_t>(1 + i));
+      for (int i = 0; i < 3; ++i) s.f(i) = at(static_cast<size_t>(10 + i));
+      for (int i = 0; i < 3; ++i) s.p_ref(i) = at(static_cast<size_t>(13 + i));
+      for (int i = 0; i < 3; ++i) s.v_ref(i) = at(static_cast<size_t>(16 + i));
+      seq.push_back(s);
+      continue;
+    }
     ss >> s.t;
     for (int i = 0; i < 9; ++i) ss >> s.x(i);
     for (int i = 0; i < 3; ++i) ss >> s.f(i);
@@ -257,10 +312,19 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--qp-tol") && i + 1 < argc) qp_tol = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--qp-rho") && i + 1 < argc) qp_rho = std::atof(argv[++i]);
   }
-  const std::vector<Sample> seq = csv != nullptr ? read_csv(csv) : synthetic_landing(600);
+  std::vector<Sample> seq = csv != nullptr ? read_csv(csv) : synthetic_landing(600);
   if (seq.empty()) {
     std::fprintf(stderr, "no input samples\n");
     return 1;
+  }
+  // A gust_sim log is recorded at the simulator's rate: keep one sample per 10 ms (the
+  // controller's 100 Hz) and replay its references.
+  if (csv != nullptr && seq.front().p_ref.norm() + seq.back().p_ref.norm() > 0) {
+    std::vector<Sample> dec;
+    for (const Sample& s : seq)
+      if (dec.empty() || s.t >= dec.back().t + 0.01 - 1e-9) dec.push_back(s);
+    seq.swap(dec);
+    g_recorded = &seq;
   }
   if (callgrind_calls > 0) {
     Rti r(soft, qp_tol, qp_rho);

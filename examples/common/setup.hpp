@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gust/control/pid.hpp"
+#include "gust/mpc/mpc_controller.hpp"
 #include "gust/sim/scenario.hpp"
 
 namespace gust_examples {
@@ -20,7 +21,15 @@ inline std::unique_ptr<gust::PositionController<double>> make_controller(const s
     c.disturbance_feedforward = feedforward;
     return std::make_unique<gust::PidPositionController<double>>(c);
   }
-  throw std::invalid_argument("unknown controller '" + name + "' (one of: pid)");
+  if (name == "mpc" || name == "mpc_slack") {
+    // The Hummingbird preset as named (MpcConfig::hummingbird()), RTI; "mpc_slack"
+    // adds its soft cross-track constraint.
+    gust::mpc::MpcControllerConfig<double> c;
+    c.ocp.soft.enabled = name == "mpc_slack";
+    c.disturbance_feedforward = feedforward;
+    return std::make_unique<gust::mpc::MpcController<double>>(c);
+  }
+  throw std::invalid_argument("unknown controller '" + name + "' (one of: pid, mpc, mpc_slack)");
 }
 
 inline std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_estimator(const std::string& name) {
@@ -39,6 +48,10 @@ inline std::vector<DemoVariant> demo_variants() {
   return {
       {"PID (baseline)", "pid", "none", false},
       {"PID + comp (oracle)", "pid", "oracle", true},
+      {"MPC", "mpc", "none", false},
+      {"MPC + comp (oracle)", "mpc", "oracle", true},
+      {"MPC + slack", "mpc_slack", "none", false},
+      {"MPC + slack + comp (oracle)", "mpc_slack", "oracle", true},
   };
 }
 
