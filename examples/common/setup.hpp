@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gust/control/pid.hpp"
+#include "gust/mpc/mpc_controller.hpp"
 #include "gust/sim/filter_estimator.hpp"
 #include "gust/sim/scenario.hpp"
 
@@ -21,7 +22,15 @@ inline std::unique_ptr<gust::PositionController<double>> make_controller(const s
     c.disturbance_feedforward = feedforward;
     return std::make_unique<gust::PidPositionController<double>>(c);
   }
-  throw std::invalid_argument("unknown controller '" + name + "' (one of: pid)");
+  if (name == "mpc" || name == "mpc_slack") {
+    // The Hummingbird preset as named (MpcConfig::hummingbird()), RTI; "mpc_slack"
+    // adds its soft cross-track constraint.
+    gust::mpc::MpcControllerConfig<double> c;
+    c.ocp.soft.enabled = name == "mpc_slack";
+    c.disturbance_feedforward = feedforward;
+    return std::make_unique<gust::mpc::MpcController<double>>(c);
+  }
+  throw std::invalid_argument("unknown controller '" + name + "' (one of: pid, mpc, mpc_slack)");
 }
 
 /// The disturbance filters' tuning for a state-estimator grade: measurement noise from the
@@ -55,6 +64,11 @@ inline std::vector<DemoVariant> demo_variants() {
       {"PID + comp (oracle)", "pid", "oracle", true},
       {"PID + comp (EKF)", "pid", "ekf", true},
       {"PID + comp (UKF)", "pid", "ukf", true},
+      {"MPC", "mpc", "none", false},
+      {"MPC + comp (oracle)", "mpc", "oracle", true},
+      {"MPC + comp (EKF)", "mpc", "ekf", true},
+      {"MPC + slack", "mpc_slack", "none", false},
+      {"MPC + slack + comp (EKF)", "mpc_slack", "ekf", true},
   };
 }
 
