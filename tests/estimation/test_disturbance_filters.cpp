@@ -171,7 +171,7 @@ TEST_CASE("Euler state is canonicalised past gimbal lock", "[estimation][ekf]") 
   }
 }
 
-TEST_CASE("yaw innovation is wrapped to the half-open interval (-pi, pi)", "[estimation][ekf]") {
+TEST_CASE("yaw innovation is wrapped so that -pi < e <= pi", "[estimation][ekf]") {
   gust::DisturbanceEkf<double> ekf(config());
   auto z = gust::VehicleMeasurement<double>::from_euler(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
                                                         Eigen::Vector3d(0, 0, 3.1), Eigen::Vector3d::Zero());
