@@ -43,7 +43,7 @@ TEST_CASE("open-loop hover at the computed hover command drifts < 1 mm in 10 s",
   REQUIRE(sim.truth().state.q_W_B.angularDistance(Eigen::Quaterniond::Identity()) < 1e-6);
 }
 
-TEST_CASE("torque-free rotation conserves angular momentum; free fall is g t^2 / 2", "[sim]") {
+TEST_CASE("torque-free rotation conserves angular momentum, free fall is g t^2 / 2", "[sim]") {
   Sim::Params p;
   p.ground_contact = false;
   Sim sim(p);
