@@ -261,7 +261,9 @@ inline bool crossover(const DenseQp& d, const VectorXd& t, const VectorXd& lam, 
   };
   MatrixXd Ga(n, na);
   for (int a = 0; a < na; ++a) Ga.col(a) = d.G.row(act[static_cast<size_t>(a)]).transpose();
-  const MatrixXd PGa = proj(Ga);
+  // Eigen's triangular solve binds a reference to the data of a 0-column right-hand side
+  // (UBSan: null reference), so the empty active set skips the projection.
+  const MatrixXd PGa = na > 0 ? proj(Ga) : MatrixXd(n, 0);
   const VectorXd Pg = proj(g);
   const VectorXd la = na > 0 ? nnls(PGa, Pg) : VectorXd();
   const double dres = (na > 0 ? (PGa * la - Pg) : Pg).lpNorm<Eigen::Infinity>();

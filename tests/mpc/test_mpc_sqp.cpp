@@ -76,8 +76,10 @@ void check_against_ipopt(unsigned seed) {
     for (const auto& u : sqp.solution().u)
       bound = bound || ((u - cfg.u_lb()).cwiseAbs().minCoeff() < 1e-9) ||
               ((u - cfg.u_ub()).cwiseAbs().minCoeff() < 1e-9);
-    for (size_t k = 0; k < sqp.solution().s_ub.size(); ++k)
-      slack = slack || std::max(sqp.solution().s_lb[k].maxCoeff(), sqp.solution().s_ub[k].maxCoeff()) > 1e-6;
+    // maxCoeff() of the empty slack vectors (NG = 0) is an Eigen assertion.
+    if constexpr (NG > 0)
+      for (size_t k = 0; k < sqp.solution().s_ub.size(); ++k)
+        slack = slack || std::max(sqp.solution().s_lb[k].maxCoeff(), sqp.solution().s_ub[k].maxCoeff()) > 1e-6;
     active_bounds += bound;
     active_slacks += slack;
     std::printf("NG=%d #%2d %-26s sqp it %2d  kkt %.2e  max|du| %.2e  rel obj %.2e  J %.6g  ipopt it %3d%s%s\n",

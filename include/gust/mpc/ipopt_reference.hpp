@@ -157,12 +157,15 @@ class MpcTnlp final : public Ipopt::TNLP {
       const VecX gap = model_.step(X(w, k), U(w, k), data_.a_ext) - X(w, k + 1);
       for (int i = 0; i < kNx; ++i) g[kNx * k + i] = gap(i);
     }
-    for (int k = 1; k <= N_; ++k) {
-      const auto& rows = data_.rows[static_cast<size_t>(k)];
-      const Vec<double, 2> c = rows.C * X(w, k).template head<3>();
-      for (int j = 0; j < NG; ++j) {
-        g[gi(k, 0, j)] = c(j) + w[si(k, 0, j)];
-        g[gi(k, 1, j)] = c(j) - w[si(k, 1, j)];
+    // data_.rows is empty without the soft constraint, so it must not be touched for NG = 0.
+    if constexpr (NG > 0) {
+      for (int k = 1; k <= N_; ++k) {
+        const auto& rows = data_.rows[static_cast<size_t>(k)];
+        const Vec<double, 2> c = rows.C * X(w, k).template head<3>();
+        for (int j = 0; j < NG; ++j) {
+          g[gi(k, 0, j)] = c(j) + w[si(k, 0, j)];
+          g[gi(k, 1, j)] = c(j) - w[si(k, 1, j)];
+        }
       }
     }
     return true;
