@@ -3,10 +3,6 @@
 // and float instantiation.
 #include <catch2/catch.hpp>
 
-// The SQP runs on the structured QP solver of branch qp (gust/mpc/qp/); until that is merged
-// into this tree these tests compile to nothing.
-#if __has_include("gust/mpc/qp/qp.hpp")
-
 #include <cmath>
 #include <limits>
 
@@ -296,5 +292,3 @@ TEST_CASE("mpc: float controller runs and holds hover", "[mpc][float]") {
   CHECK(gust::is_ok(st));
   CHECK(sp.thrust == Approx(0.7f * 9.81f).epsilon(1e-3));
 }
-
-#endif  // __has_include("gust/mpc/qp/qp.hpp")

@@ -5,10 +5,6 @@
 // the same point.
 #include <catch2/catch.hpp>
 
-// The SQP runs on the structured QP solver of branch qp (gust/mpc/qp/); until that is merged
-// into this tree these tests compile to nothing.
-#if __has_include("gust/mpc/qp/qp.hpp")
-
 #include <algorithm>
 #include <cstdio>
 
@@ -201,5 +197,3 @@ TEST_CASE("mpc sqp: one RTI from the converged solution stays there", "[mpc][sqp
   for (size_t k = 0; k < u_full.size(); ++k) du = std::max(du, (sqp.solution().u[k] - u_full[k]).cwiseAbs().maxCoeff());
   CHECK(du <= 1e-9);
 }
-
-#endif  // __has_include("gust/mpc/qp/qp.hpp")
