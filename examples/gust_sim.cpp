@@ -58,11 +58,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    gust::sim::StateSensorParams sp = sensor == "gps"       ? gust::sim::StateSensorParams::gps()
-                                      : sensor == "perfect" ? gust::sim::StateSensorParams::perfect()
-                                                            : gust::sim::StateSensorParams::mocap();
-    if (sensor != "gps" && sensor != "perfect" && sensor != "mocap")
-      throw std::invalid_argument("unknown sensor '" + sensor + "' (one of: mocap, gps, perfect)");
+    const gust::sim::StateSensorParams sp = gust_examples::sensor_by_name(sensor);
     const auto scenario = gust::sim::scenario_by_name(scenario_name, sp);
     auto ctrl = gust_examples::make_controller(controller, feedforward);
     auto est = gust_examples::make_estimator(estimator, sp, scenario.sim.vehicle);

@@ -6,7 +6,7 @@
 // the t90 rise times and steady-state σ, and can record the closed-loop filter inputs for
 // gust_bench_estimation.
 //
-//   gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps] [--rate HZ] [--feedforward]
+//   gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]
 //                    [--sigma-force S] [--sigma-torque S] [--seed N]
 //                    [--out run.csv] [--plot run.svg] [--inputs inputs.csv]
 #include <cstdio>
@@ -21,9 +21,20 @@
 #include "gust/sim/scenarios.hpp"
 
 namespace {
+/// The filter with this run's tuning, recording its inputs when `inputs` is open.
+template <class Estimator>
+std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_filter(const std::string& name,
+                                                            const gust::sim::Scenario<4>& scenario,
+                                                            const gust::DisturbanceFilterConfig<double>& tuning,
+                                                            std::ofstream& inputs) {
+  auto e = std::make_unique<Estimator>(name, scenario.sim.vehicle, tuning);
+  if (inputs.is_open()) e->record_inputs(&inputs);
+  return e;
+}
+
 void usage(std::FILE* to) {
   std::fprintf(to,
-               "usage: gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps] [--rate HZ] [--feedforward]\n"
+               "usage: gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]\n"
                "                        [--sigma-force S] [--sigma-torque S] [--seed N]\n"
                "                        [--out FILE.csv] [--plot FILE.svg] [--inputs FILE.csv]\n");
 }
@@ -64,25 +75,20 @@ int main(int argc, char** argv) {
   }
   try {
     if (filter != "ekf" && filter != "ukf") throw std::invalid_argument("--filter must be ekf or ukf");
-    if (sensor != "mocap" && sensor != "gps") throw std::invalid_argument("--sensor must be mocap or gps");
-    const gust::sim::StateSensorParams sp =
-        sensor == "gps" ? gust::sim::StateSensorParams::gps() : gust::sim::StateSensorParams::mocap();
+    const gust::sim::StateSensorParams sp = gust_examples::sensor_by_name(sensor);
     constexpr double t_cut = 10.0;
     auto scenario = gust::sim::weight_drop_scenario(sp, t_cut, 16.0);
     scenario.estimator_rate_hz = rate;
     auto tuning = gust_examples::estimator_tuning(sp);
     if (std::isfinite(sigma_force)) tuning.sigma_force = sigma_force;
     if (std::isfinite(sigma_torque)) tuning.sigma_torque = sigma_torque;
-    std::unique_ptr<gust::sim::EstimatorAdapter<4>> est;
-    if (filter == "ekf") est = std::make_unique<gust::sim::EkfEstimator>("ekf", scenario.sim.vehicle, tuning);
-    else est = std::make_unique<gust::sim::UkfEstimator>("ukf", scenario.sim.vehicle, tuning);
     std::ofstream inputs_csv;
     if (!inputs.empty()) {
       inputs_csv.open(inputs);
       if (!inputs_csv) throw std::runtime_error("cannot write " + inputs);
-      if (auto* e = dynamic_cast<gust::sim::EkfEstimator*>(est.get())) e->record_inputs(&inputs_csv);
-      if (auto* u = dynamic_cast<gust::sim::UkfEstimator*>(est.get())) u->record_inputs(&inputs_csv);
     }
+    const auto est = filter == "ekf" ? make_filter<gust::sim::EkfEstimator>(filter, scenario, tuning, inputs_csv)
+                                     : make_filter<gust::sim::UkfEstimator>(filter, scenario, tuning, inputs_csv);
     auto ctrl = gust_examples::make_controller("pid", feedforward);
     std::ofstream csv(out);
     if (!csv) throw std::runtime_error("cannot write " + out);

@@ -16,6 +16,14 @@
 
 namespace gust_examples {
 
+/// State-estimator output models by name: "mocap", "gps", "perfect" (gust/sim/sensors.hpp).
+inline gust::sim::StateSensorParams sensor_by_name(const std::string& name) {
+  if (name == "mocap") return gust::sim::StateSensorParams::mocap();
+  if (name == "gps") return gust::sim::StateSensorParams::gps();
+  if (name == "perfect") return gust::sim::StateSensorParams::perfect();
+  throw std::invalid_argument("unknown sensor '" + name + "' (one of: mocap, gps, perfect)");
+}
+
 inline std::unique_ptr<gust::PositionController<double>> make_controller(const std::string& name, bool feedforward) {
   if (name == "pid") {
     gust::PidPositionController<double>::Config c;

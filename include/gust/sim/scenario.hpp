@@ -35,6 +35,9 @@ class EstimatorAdapter {
  public:
   virtual ~EstimatorAdapter() = default;
   virtual const char* name() const noexcept = 0;
+  /// The runner hands every estimator the simulator of the run before reset(); only estimators
+  /// that read the truth (the oracle) keep it.
+  virtual void attach(const Simulator<N>* /*sim*/) {}
   virtual void reset() = 0;
   virtual Status update(double t, const StateMeasurement& z, const Eigen::Matrix<double, N, 1>& esc_commands,
                         double voltage) = 0;
@@ -46,7 +49,7 @@ template <int N = 4>
 class OracleEstimator final : public EstimatorAdapter<N> {
  public:
   explicit OracleEstimator(const Simulator<N>* sim = nullptr) : sim_(sim) {}
-  void attach(const Simulator<N>* sim) { sim_ = sim; }
+  void attach(const Simulator<N>* sim) override { sim_ = sim; }
   const char* name() const noexcept override { return "oracle"; }
   void reset() override {}
   Status update(double, const StateMeasurement&, const Eigen::Matrix<double, N, 1>&, double) override {
@@ -258,7 +261,7 @@ RunResult<N> run_scenario(const Scenario<N>& scenario, PositionController<double
   reference->reset();
   controller.reset();
   if (estimator != nullptr) {
-    if (auto* oracle = dynamic_cast<OracleEstimator<N>*>(estimator)) oracle->attach(&sim);
+    estimator->attach(&sim);
     estimator->reset();
   }
   Random imu_rng = Random::stream(opt.seed, 0x1A0ull);
@@ -323,8 +326,7 @@ RunResult<N> run_scenario(const Scenario<N>& scenario, PositionController<double
       row.rpy_truth = euler_from_quaternion(truth.state.q_W_B);
       row.rpy_measured = euler_from_quaternion(z.state.q_W_B);
       row.reference = reference->source().reference_at(0.0);
-      const Eigen::Vector3d e = truth.state.p_W - row.reference.p_W;
-      row.cross_track = e - row.reference.tangent_W * row.reference.tangent_W.dot(e);
+      row.cross_track = cross_track_error(truth.state.p_W, row.reference);
       row.setpoint = sp;
       row.rpy_setpoint = euler_from_quaternion(sp.q_W_B);
       row.commands = truth.command;
