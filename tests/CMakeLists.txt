@@ -28,6 +28,8 @@ function(gust_add_test_area area)
   target_link_libraries(${exe} PRIVATE gust::gust gust_project_options gust_test_helpers
                                        Catch2::Catch2 ${ARG_LIBS})
   catch_discover_tests(${exe} TEST_PREFIX "${area}/" TEST_SPEC "~[.soak]")
+  add_test(NAME ${area}/meta/test_case_names_are_ctest_safe
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${exe}> -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
   set(has_soak OFF)
   foreach(src IN LISTS sources)
     file(STRINGS ${src} soak_lines REGEX "\\[\\.soak\\]")
