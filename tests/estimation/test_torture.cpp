@@ -25,7 +25,7 @@ namespace {
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-gust::DisturbanceFilterConfig<double> config() {
+gust::DisturbanceFilterConfig<double> torture_config() {
   gust::DisturbanceFilterConfig<double> c;
   c.body = gust_test::HoverSim::params();
   return c;
@@ -88,7 +88,7 @@ void set_gates(Filter& f, double gate) {
 template <class Filter>
 void torture(long steps, unsigned seed, const char* name) {
   const auto t_start = std::chrono::steady_clock::now();
-  const auto cfg = config();
+  const auto cfg = torture_config();
   Filter f(cfg);
   gust_test::HoverSim sim(seed);
   sim.substeps = 1;

@@ -24,15 +24,15 @@ template class gust::mpc::OcpQpSolver<double, 9, 3, 0>;
 
 namespace {
 
-constexpr int NX = 3, NU = 2, NG = 2;
-using Qp = gust::mpc::OcpQp<double, NX, NU, NG>;
-using Solver = gust::mpc::OcpQpSolver<double, NX, NU, NG>;
-using Solution = gust::mpc::OcpQpSolution<double, NX, NU, NG>;
+constexpr int kNx = 3, kNu = 2, kNg = 2;
+using Qp = gust::mpc::OcpQp<double, kNx, kNu, kNg>;
+using Solver = gust::mpc::OcpQpSolver<double, kNx, kNu, kNg>;
+using Solution = gust::mpc::OcpQpSolution<double, kNx, kNu, kNg>;
 using Options = gust::mpc::QpOptions<double>;
-using X = Eigen::Matrix<double, NX, 1>;
+using X = Eigen::Matrix<double, kNx, 1>;
 using gust::Status;
 using gust::mpc::QpAlgorithm;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
 Options options_for(QpAlgorithm a) {
   Options o;
@@ -52,7 +52,7 @@ void make_instance(unsigned seed, Qp& qp, X& x0) {
 TEST_CASE("QP: infeasible problems report kInfeasible with a finite solution", "[qp]") {
   for (auto alg : {QpAlgorithm::kInteriorPoint, QpAlgorithm::kActiveSet}) {
     INFO("algorithm " << gust::mpc::to_string(alg));
-    Solver solver(gust::mpc::QpDims<NX, NU, NG>{4}, options_for(alg));
+    Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{4}, options_for(alg));
     Solution sol(4);
     Qp qp(4);
     X x0;
@@ -88,7 +88,7 @@ TEST_CASE("QP: infeasible problems report kInfeasible with a finite solution", "
 TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[qp]") {
   for (auto alg : {QpAlgorithm::kInteriorPoint, QpAlgorithm::kActiveSet}) {
     INFO("algorithm " << gust::mpc::to_string(alg));
-    Solver solver(gust::mpc::QpDims<NX, NU, NG>{5}, options_for(alg));
+    Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{5}, options_for(alg));
     Solution sol(5);
     Qp qp(5);
     X x0;
@@ -98,13 +98,13 @@ TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[q
     Qp bad = qp;
     X bx0 = x0;
     switch (where) {
-      case 0: bad[1].Q(0, 1) = kNaN; break;
+      case 0: bad[1].Q(0, 1) = kNan; break;
       case 1: bad[2].A(2, 0) = std::numeric_limits<double>::infinity(); break;
-      case 2: bad[0].r(1) = kNaN; break;
-      case 3: bad[3].u_lb(0) = kNaN; break;
-      case 4: bad[5].C(1, 2) = kNaN; break;
-      case 5: bx0(1) = kNaN; break;
-      case 6: bad[4].soft[0] = true, bad[4].z_ub(0) = kNaN; break;
+      case 2: bad[0].r(1) = kNan; break;
+      case 3: bad[3].u_lb(0) = kNan; break;
+      case 4: bad[5].C(1, 2) = kNan; break;
+      case 5: bx0(1) = kNan; break;
+      case 6: bad[4].soft[0] = true, bad[4].z_ub(0) = kNan; break;
     }
     INFO("case " << where);
     CHECK(solver.solve(bad, bx0, sol) == Status::kNanInput);
@@ -117,19 +117,19 @@ TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[q
 }
 
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
-  Solver solver(gust::mpc::QpDims<NX, NU, NG>{3});
+  Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);
   Qp qp(3);
   X x0;
   make_instance(5, qp, x0);
-  qp[3].A(0, 0) = kNaN;  // no dynamics after the last stage
-  qp[3].R(0, 0) = kNaN;  // no input at stage N
-  qp[0].x_lb(0) = kNaN;  // x_0 is a parameter
+  qp[3].A(0, 0) = kNan;  // no dynamics after the last stage
+  qp[3].R(0, 0) = kNan;  // no input at stage N
+  qp[0].x_lb(0) = kNan;  // x_0 is a parameter
   CHECK(solver.solve(qp, x0, sol) == Status::kOk);
 }
 
 TEST_CASE("QP: negative slack penalties are invalid arguments", "[qp]") {
-  Solver solver(gust::mpc::QpDims<NX, NU, NG>{3});
+  Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);
   Qp qp(3);
   X x0;
@@ -143,9 +143,9 @@ TEST_CASE("QP: negative slack penalties are invalid arguments", "[qp]") {
 TEST_CASE("QP: options and dims are validated", "[qp]") {
   Options o;
   o.tol_stat = -1.0;
-  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<NX, NU, NG>{3}, o), std::invalid_argument);
-  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<NX, NU, NG>{0}), std::invalid_argument);
-  Solver s(gust::mpc::QpDims<NX, NU, NG>{3});
+  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{3}, o), std::invalid_argument);
+  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}), std::invalid_argument);
+  Solver s(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   CHECK(s.set_options(o) == Status::kInvalidArgument);
   o.max_refinement = -2;
   o.tol_stat = 1e-8;
@@ -238,7 +238,7 @@ TEST_CASE("QP: no heap allocation in prepare/solve", "[qp]") {
     // Failure paths too: NaN data and infeasible data.
     {
       gust_test::AllocationGuard guard;
-      qp[3].Q(0, 0) = kNaN;
+      qp[3].Q(0, 0) = kNan;
       solver.solve(qp, x, sol);
       qp[3].Q(0, 0) = 1.0;
       qp[2].u_lb(0) = 5.0;
