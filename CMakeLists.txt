@@ -19,10 +19,6 @@ option(GUST_BUILD_EXAMPLES "Build the example programs" ${GUST_IS_TOP_LEVEL})
 option(GUST_BUILD_BENCHMARKS "Build the benchmark programs" ${GUST_IS_TOP_LEVEL})
 option(GUST_SANITIZE "Build gust's own targets with AddressSanitizer + UBSan" OFF)
 option(GUST_INSTALL "Generate the install target" ON)
-# Each test area's files share most template instantiations (filters, QP/SQP, simulator); built
-# as unity batches they are compiled once per batch instead of once per file, which cuts the
-# test build's CPU time on a 2-core CI machine. OFF builds every test file on its own.
-option(GUST_UNITY_TESTS "Build each test area in unity batches of 4 files" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 

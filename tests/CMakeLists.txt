@@ -27,9 +27,6 @@ function(gust_add_test_area area)
   add_executable(${exe} ${sources} $<TARGET_OBJECTS:gust_catch_main>)
   target_link_libraries(${exe} PRIVATE gust::gust gust_project_options gust_test_helpers
                                        Catch2::Catch2 ${ARG_LIBS})
-  # Batches of 4 keep two batches of the big areas in flight on two cores. Files of one area
-  # must therefore not define the same name in their anonymous namespaces.
-  set_target_properties(${exe} PROPERTIES UNITY_BUILD ${GUST_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 4)
   catch_discover_tests(${exe} TEST_PREFIX "${area}/" TEST_SPEC "~[.soak]")
   add_test(NAME ${area}/meta/test_case_names_are_ctest_safe
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${exe}> -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
