@@ -9,7 +9,8 @@
 //     other measurements: dense Joseph-form update with one M×M Cholesky solve.
 // Hot path: no heap allocation, no exceptions, every call returns a gust::Status; bad input
 // (NaN/Inf, dt outside (0, max_dt], a model's domain check) leaves state and covariance as
-// they were.
+// they were. Initialisation, resets, the covariance buffers and the end of a prediction are
+// shared with Ukf<Model> in gust/detail/filter_core.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,6 +18,7 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/detail/filter_core.hpp"
 #include "gust/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"
 #include "gust/numerics/numerical_jacobian.hpp"
@@ -24,51 +26,25 @@
 namespace gust {
 
 template <class Model>
-class Ekf {
+class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<Model>::Scalar,
+                                                          ModelTraits<Model>::kTangentDim>> {
+  using Base = detail::FilterCore<Model, FilterConfig<typename ModelTraits<Model>::Scalar,
+                                                      ModelTraits<Model>::kTangentDim>>;
+
  public:
-  using ModelType = Model;
-  using Traits = ModelTraits<Model>;
-  using Scalar = typename Traits::Scalar;
-  static constexpr int kStateDim = Traits::kStateDim;
-  static constexpr int kTangentDim = Traits::kTangentDim;
-  static constexpr int kInputDim = Traits::kInputDim;
-  using State = typename Traits::State;
-  using Input = typename Traits::Input;
-  using Tangent = typename Traits::Tangent;
-  using Covariance = typename Traits::Covariance;
-  using Config = FilterConfig<Scalar, kTangentDim>;
+  using typename Base::Config;
+  using typename Base::Covariance;
+  using typename Base::Input;
+  using typename Base::ModelType;
+  using typename Base::Scalar;
+  using typename Base::State;
+  using typename Base::Tangent;
+  using typename Base::Traits;
+  using Base::kInputDim;
+  using Base::kStateDim;
+  using Base::kTangentDim;
 
-  explicit Ekf(const Model& model = Model(), const Config& config = Config())
-      : model_(model), config_(validated(config)) {
-    reset();
-  }
-
-  /// Sets the state and covariance (symmetrised; must be finite and positive definite).
-  Status initialize(const State& x0, const Covariance& P0) noexcept {
-    if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
-    Covariance P = P0;
-    detail::symmetrize_in_place(P);
-    if (!detail::positive_definite(P)) return Status::kNotPositiveDefinite;
-    x_ = x0;
-    P_[cur_] = P;
-    lower_only_ = false;
-    Traits::finish(model_, x_, P_[cur_]);
-    initialized_ = true;
-    return Status::kOk;
-  }
-
-  /// Back to the uninitialised state (predict/update return kNotInitialized until initialize()).
-  void reset() noexcept {
-    x_.setZero();
-    P_[0].setIdentity();
-    P_[1].setIdentity();
-    cur_ = 0;
-    lower_only_ = false;
-    initialized_ = false;
-    last_ = UpdateInfo<Scalar>{};
-  }
-
-  bool initialized() const noexcept { return initialized_; }
+  explicit Ekf(const Model& model = Model(), const Config& config = Config()) : Base(model, config) {}
 
   /// x ← f(x, u, dt), P ← cap(cap(F P Fᵀ) + Q), health check.
   Status predict(const Input& u, Scalar dt) noexcept {
@@ -93,25 +69,7 @@ class Ekf {
       FP.noalias() = F * P;
       Pn.noalias() = FP * F.transpose();
     }
-    // Caps before Q: scaling a large, strongly correlated block down to its cap also scales its
-    // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q). The second
-    // pass keeps the cap exact (a diagonal congruence, so it cannot break definiteness; it only
-    // acts on coordinates that Q lifted above their cap).
-    detail::apply_cap(Pn, config_.variance_cap);
-    add_process_noise(x_, u, dt, Pn);
-    detail::apply_cap(Pn, config_.variance_cap);
-    Status st = Status::kOk;
-    if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
-    const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)
-                                                                : detail::diagonal_healthy(Pn);
-    if (!healthy) {  // nothing committed
-      detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
-      st = Status::kNotPositiveDefinite;
-    }
-    x_ = x_new;
-    cur_ = 1 - cur_;
-    lower_only_ = true;
-    return worst(st, Traits::finish(model_, x_, P_[cur_]));
+    return this->finish_prediction(x_new, u, dt);
   }
 
   /// Measurement update with model `meas` and measurement z; components whose mask bit is
@@ -123,27 +81,6 @@ class Ekf {
     last_ = UpdateInfo<Scalar>{};
     last_.status = update_impl(meas, z, detail::clip_mask<MT::kDim>(mask));
     return last_.status;
-  }
-
-  /// Re-initialises the states a selection measurement observes from it (see
-  /// detail::selection_reset): for recovery after a long run of gated updates.
-  template <class Z>
-  Status reset_to_measurement(const Z& meas,
-                              const typename MeasurementTraits<Z, Model>::Measurement& z,
-                              MeasurementMask mask = kAllComponents) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
-    if (!initialized_) return Status::kNotInitialized;
-    mask = detail::clip_mask<MT::kDim>(mask);
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    const typename MT::Innovation nu = meas.innovation(x_, z);
-    int dof = 0;
-    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
-    make_full();
-    return detail::selection_reset(model_, x_, P_[cur_], meas, nu, mask);
   }
 
   /// The Jacobian F = ∂f/∂x the prediction uses (analytic when the model has one).
@@ -160,55 +97,17 @@ class Ekf {
     }
   }
 
-  /// Resets part of the state: x ← x ⊞ δ with δ non-zero only at the tangent coordinates
-  /// idx, which are decorrelated from the rest and get the given variances.
-  template <std::size_t K>
-  Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
-                           const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
-    if (!initialized_) return Status::kNotInitialized;
-    make_full();
-    return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
-  }
-
-  /// Cholesky check of the current covariance (for callers that run several updates per step
-  /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
-  Status check_covariance() noexcept {
-    if (!initialized_) return Status::kNotInitialized;
-    if (detail::positive_definite(P_[cur_])) return Status::kOk;
-    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
-    lower_only_ = false;
-    return Status::kNotPositiveDefinite;
-  }
-
-  const State& state() const noexcept { return x_; }
-  /// The covariance (exactly symmetric).
-  const Covariance& covariance() const noexcept {
-    make_full();
-    return P_[cur_];
-  }
-  const Model& model() const noexcept { return model_; }
-  /// Mutable access, e.g. to retune process noise at run time.
-  Model& model() noexcept { return model_; }
-  const Config& config() const noexcept { return config_; }
-  const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
-
  private:
-  void make_full() const noexcept {
-    if (lower_only_) {
-      detail::mirror_lower(P_[cur_]);
-      lower_only_ = false;
-    }
-  }
-
-  void add_process_noise(const State& x, const Input& u, Scalar dt, Covariance& P) const {
-    if constexpr (Traits::kHasDiagonalProcessNoise) {
-      P.diagonal() += model_.process_noise_diagonal(x, u, dt);
-    } else {
-      Covariance Q;
-      model_.process_noise(x, u, dt, Q);
-      P += Q;
-    }
-  }
+  using Base::add_process_noise;
+  using Base::config_;
+  using Base::cur_;
+  using Base::initialized_;
+  using Base::last_;
+  using Base::lower_only_;
+  using Base::make_full;
+  using Base::model_;
+  using Base::P_;
+  using Base::x_;
 
   template <class Z>
   Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
@@ -304,18 +203,6 @@ class Ekf {
     lower_only_ = false;
     return Traits::finish(model_, x_, P_[cur_]);
   }
-
-  Model model_;
-  Config config_;
-  State x_;
-  // Current and scratch covariance: a rejected step never touches the current one. Between
-  // calls only the lower triangle of the current one may be valid (lower_only_); it is
-  // mirrored once, when a full matrix is needed (prediction, dense update, covariance()).
-  mutable Covariance P_[2];
-  mutable bool lower_only_ = false;
-  int cur_ = 0;
-  bool initialized_ = false;
-  UpdateInfo<Scalar> last_;
 };
 
 }  // namespace gust

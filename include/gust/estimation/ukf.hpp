@@ -24,6 +24,8 @@
 // the EKF (the unscented transform of a linear function is exact, so this is the UKF update);
 // other measurements use the unscented transform (sigma points regenerated from the
 // predicted x̄, P) with a Cholesky solve for the gain and P⁺ = P − K S Kᵀ.
+// Initialisation, resets, the covariance buffers and the end of a prediction are shared with
+// Ekf<Model> in gust/detail/filter_core.hpp.
 #pragma once
 
 #include <array>
@@ -35,6 +37,7 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/detail/filter_core.hpp"
 #include "gust/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"
 
@@ -82,20 +85,24 @@ struct SigmaWeights {
 };
 
 template <class Model>
-class Ukf {
+class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Model>::Scalar,
+                                                       ModelTraits<Model>::kTangentDim>> {
+  using Base = detail::FilterCore<Model, UkfConfig<typename ModelTraits<Model>::Scalar,
+                                                   ModelTraits<Model>::kTangentDim>>;
+
  public:
-  using ModelType = Model;
-  using Traits = ModelTraits<Model>;
-  using Scalar = typename Traits::Scalar;
-  static constexpr int kStateDim = Traits::kStateDim;
-  static constexpr int kTangentDim = Traits::kTangentDim;
-  static constexpr int kInputDim = Traits::kInputDim;
+  using typename Base::Config;
+  using typename Base::Covariance;
+  using typename Base::Input;
+  using typename Base::ModelType;
+  using typename Base::Scalar;
+  using typename Base::State;
+  using typename Base::Tangent;
+  using typename Base::Traits;
+  using Base::kInputDim;
+  using Base::kStateDim;
+  using Base::kTangentDim;
   static constexpr int kSigmaPoints = 2 * kTangentDim + 1;
-  using State = typename Traits::State;
-  using Input = typename Traits::Input;
-  using Tangent = typename Traits::Tangent;
-  using Covariance = typename Traits::Covariance;
-  using Config = UkfConfig<Scalar, kTangentDim>;
 
  private:
   static constexpr int N = kTangentDim;
@@ -145,36 +152,8 @@ class Ukf {
   static constexpr bool kHasLinearSubstructure = kNl > 0 && kLin > 0 && has_linear_hook<Model>::value;
 
   explicit Ukf(const Model& model = Model(), const Config& config = Config())
-      : model_(model),
-        config_(validated(config)),
-        w_(SigmaWeights<Scalar>::compute(N, config_.alpha, config_.beta, config_.kappa)) {
-    reset();
-  }
-
-  Status initialize(const State& x0, const Covariance& P0) noexcept {
-    if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
-    Covariance P = P0;
-    detail::symmetrize_in_place(P);
-    if (!detail::positive_definite(P)) return Status::kNotPositiveDefinite;
-    x_ = x0;
-    P_[cur_] = P;
-    lower_only_ = false;
-    Traits::finish(model_, x_, P_[cur_]);
-    initialized_ = true;
-    return Status::kOk;
-  }
-
-  void reset() noexcept {
-    x_.setZero();
-    P_[0].setIdentity();
-    P_[1].setIdentity();
-    cur_ = 0;
-    lower_only_ = false;
-    initialized_ = false;
-    last_ = UpdateInfo<Scalar>{};
-  }
-
-  bool initialized() const noexcept { return initialized_; }
+      : Base(model, config),
+        w_(SigmaWeights<Scalar>::compute(N, this->config_.alpha, this->config_.beta, this->config_.kappa)) {}
 
   Status predict(const Input& u, Scalar dt) noexcept {
     if (!initialized_) return Status::kNotInitialized;
@@ -193,21 +172,8 @@ class Ukf {
       st = propagate_full(u, dt, x_new);
     }
     if (st != Status::kOk) return st;
-    Covariance& Pn = P_[1 - cur_];  // only its lower triangle is valid (see propagate_*)
-    detail::apply_cap(Pn, config_.variance_cap);  // before Q (see Ekf::predict)
-    add_process_noise(x_, u, dt, Pn);
-    detail::apply_cap(Pn, config_.variance_cap);
-    if (!Pn.allFinite()) return Status::kNanDetected;  // nothing committed
-    const bool healthy = checks_after_predict(config_.pd_check) ? detail::positive_definite(Pn)
-                                                                : detail::diagonal_healthy(Pn);
-    if (!healthy) {
-      detail::repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
-      st = Status::kNotPositiveDefinite;
-    }
-    x_ = x_new;
-    cur_ = 1 - cur_;
-    lower_only_ = true;
-    return worst(st, Traits::finish(model_, x_, P_[cur_]));
+    // P_[1 − cur_] holds the propagated covariance, lower triangle only (see propagate_*).
+    return this->finish_prediction(x_new, u, dt);
   }
 
   template <class Z>
@@ -219,74 +185,19 @@ class Ukf {
     return last_.status;
   }
 
-  template <class Z>
-  Status reset_to_measurement(const Z& meas,
-                              const typename MeasurementTraits<Z, Model>::Measurement& z,
-                              MeasurementMask mask = kAllComponents) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
-    if (!initialized_) return Status::kNotInitialized;
-    mask = detail::clip_mask<MT::kDim>(mask);
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    const typename MT::Innovation nu = meas.innovation(x_, z);
-    int dof = 0;
-    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
-    make_full();
-    return detail::selection_reset(model_, x_, P_[cur_], meas, nu, mask);
-  }
-
-  /// Resets part of the state: x ← x ⊞ δ with δ non-zero only at the tangent coordinates
-  /// idx, which are decorrelated from the rest and get the given variances.
-  template <std::size_t K>
-  Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
-                           const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
-    if (!initialized_) return Status::kNotInitialized;
-    make_full();
-    return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
-  }
-
-  /// Cholesky check of the current covariance (for callers that run several updates per step
-  /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
-  Status check_covariance() noexcept {
-    if (!initialized_) return Status::kNotInitialized;
-    if (detail::positive_definite(P_[cur_])) return Status::kOk;
-    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
-    lower_only_ = false;
-    return Status::kNotPositiveDefinite;
-  }
-
-  const State& state() const noexcept { return x_; }
-  /// The covariance (exactly symmetric).
-  const Covariance& covariance() const noexcept {
-    make_full();
-    return P_[cur_];
-  }
-  const Model& model() const noexcept { return model_; }
-  Model& model() noexcept { return model_; }
-  const Config& config() const noexcept { return config_; }
   const SigmaWeights<Scalar>& weights() const noexcept { return w_; }
-  const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
 
  private:
-  void make_full() const noexcept {
-    if (lower_only_) {
-      detail::mirror_lower(P_[cur_]);
-      lower_only_ = false;
-    }
-  }
-
-  void add_process_noise(const State& x, const Input& u, Scalar dt, Covariance& P) const {
-    if constexpr (Traits::kHasDiagonalProcessNoise) {
-      P.diagonal() += model_.process_noise_diagonal(x, u, dt);
-    } else {
-      Covariance Q;
-      model_.process_noise(x, u, dt, Q);
-      P += Q;
-    }
-  }
+  using Base::add_process_noise;
+  using Base::config_;
+  using Base::cur_;
+  using Base::initialized_;
+  using Base::last_;
+  using Base::lower_only_;
+  using Base::make_full;
+  using Base::model_;
+  using Base::P_;
+  using Base::x_;
 
   // Lower Cholesky factor of P in kOrder; on failure the current covariance is repaired.
   bool ordered_factor(Covariance& L) noexcept {
@@ -474,20 +385,10 @@ class Ukf {
     return Traits::finish(model_, x_, P_[cur_]);
   }
 
-  Model model_;
-  Config config_;
   SigmaWeights<Scalar> w_;
-  State x_;
-  // Current and scratch covariance: a rejected step never touches the current one. Between
-  // calls only the lower triangle of the current one may be valid (lower_only_); it is
-  // mirrored once, when a full matrix is needed (prediction, dense update, covariance()).
-  mutable Covariance P_[2];
-  mutable bool lower_only_ = false;
-  int cur_ = 0;
-  bool initialized_ = false;
-  UpdateInfo<Scalar> last_;
-  Mat<Scalar, N, 2 * N> D_;             // sigma-point deviations (full transform)
-  Mat<Scalar, N, 2 * (kNl > 0 ? kNl : 1)> Dn_;  // deviations of the reduced transform
+  // Scratch, zeroed once so that copying or moving a filter never reads indeterminate values.
+  Mat<Scalar, N, 2 * N> D_ = Mat<Scalar, N, 2 * N>::Zero();  // sigma-point deviations (full transform)
+  Mat<Scalar, N, 2 * (kNl > 0 ? kNl : 1)> Dn_ = Mat<Scalar, N, 2 * (kNl > 0 ? kNl : 1)>::Zero();  // reduced transform
 };
 
 }  // namespace gust

@@ -1,0 +1,174 @@
+// State, covariance and bookkeeping shared by Ekf<Model> (gust/estimation/ekf.hpp) and
+// Ukf<Model> (gust/estimation/ukf.hpp): initialisation and reset, the double-buffered
+// covariance with its lazily mirrored lower triangle, partial resets, the covariance check,
+// and the common end of a prediction (caps, process noise, health check, commit). The two
+// filters differ only in how they propagate and update, so everything else lives here once.
+// Not a public interface: the filters re-export what users call.
+#pragma once
+
+#include <array>
+#include <cstddef>
+
+#include "gust/core/status.hpp"
+#include "gust/core/types.hpp"
+#include "gust/core/validate.hpp"
+#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/filter_model.hpp"
+
+namespace gust {
+namespace detail {
+
+template <class Model, class ConfigT>
+class FilterCore {
+ public:
+  using ModelType = Model;
+  using Traits = ModelTraits<Model>;
+  using Scalar = typename Traits::Scalar;
+  static constexpr int kStateDim = Traits::kStateDim;
+  static constexpr int kTangentDim = Traits::kTangentDim;
+  static constexpr int kInputDim = Traits::kInputDim;
+  using State = typename Traits::State;
+  using Input = typename Traits::Input;
+  using Tangent = typename Traits::Tangent;
+  using Covariance = typename Traits::Covariance;
+  using Config = ConfigT;
+
+  /// Sets the state and covariance (symmetrised; must be finite and positive definite).
+  Status initialize(const State& x0, const Covariance& P0) noexcept {
+    if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
+    Covariance P = P0;
+    symmetrize_in_place(P);
+    if (!positive_definite(P)) return Status::kNotPositiveDefinite;
+    x_ = x0;
+    P_[cur_] = P;
+    lower_only_ = false;
+    Traits::finish(model_, x_, P_[cur_]);
+    initialized_ = true;
+    return Status::kOk;
+  }
+
+  /// Back to the uninitialised state (predict/update return kNotInitialized until initialize()).
+  void reset() noexcept {
+    x_.setZero();
+    P_[0].setIdentity();
+    P_[1].setIdentity();
+    cur_ = 0;
+    lower_only_ = false;
+    initialized_ = false;
+    last_ = UpdateInfo<Scalar>{};
+  }
+
+  bool initialized() const noexcept { return initialized_; }
+
+  /// Re-initialises the states a selection measurement observes from it (see
+  /// selection_reset in kalman_update.hpp): for recovery after a long run of gated updates.
+  template <class Z>
+  Status reset_to_measurement(const Z& meas,
+                              const typename MeasurementTraits<Z, Model>::Measurement& z,
+                              MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
+    if (!initialized_) return Status::kNotInitialized;
+    mask = clip_mask<MT::kDim>(mask);
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu = meas.innovation(x_, z);
+    int dof = 0;
+    if (check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
+    make_full();
+    return selection_reset(model_, x_, P_[cur_], meas, nu, mask);
+  }
+
+  /// Resets part of the state: x ← x ⊞ δ with δ non-zero only at the tangent coordinates
+  /// idx, which are decorrelated from the rest and get the given variances.
+  template <std::size_t K>
+  Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
+                           const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    make_full();
+    return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
+  }
+
+  /// Cholesky check of the current covariance (for callers that run several updates per step
+  /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
+  Status check_covariance() noexcept {
+    if (!initialized_) return Status::kNotInitialized;
+    if (positive_definite(P_[cur_])) return Status::kOk;
+    repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+    lower_only_ = false;
+    return Status::kNotPositiveDefinite;
+  }
+
+  const State& state() const noexcept { return x_; }
+  /// The covariance (exactly symmetric).
+  const Covariance& covariance() const noexcept {
+    make_full();
+    return P_[cur_];
+  }
+  const Model& model() const noexcept { return model_; }
+  /// Mutable access, e.g. to retune process noise at run time.
+  Model& model() noexcept { return model_; }
+  const Config& config() const noexcept { return config_; }
+  const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
+
+ protected:
+  FilterCore(const Model& model, const Config& config) : model_(model), config_(validated(config)) { reset(); }
+
+  void make_full() const noexcept {
+    if (lower_only_) {
+      mirror_lower(P_[cur_]);
+      lower_only_ = false;
+    }
+  }
+
+  void add_process_noise(const State& x, const Input& u, Scalar dt, Covariance& P) const {
+    if constexpr (Traits::kHasDiagonalProcessNoise) {
+      P.diagonal() += model_.process_noise_diagonal(x, u, dt);
+    } else {
+      Covariance Q;
+      model_.process_noise(x, u, dt, Q);
+      P += Q;
+    }
+  }
+
+  /// The common end of a prediction whose propagated covariance (lower triangle) is in the
+  /// scratch slot P_[1 − cur_]: caps, process noise, health check, then the commit of x_new.
+  Status finish_prediction(const State& x_new, const Input& u, Scalar dt) noexcept {
+    Covariance& Pn = P_[1 - cur_];
+    // Caps before Q: scaling a large, strongly correlated block down to its cap also scales its
+    // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q). The second
+    // pass keeps the cap exact (a diagonal congruence, so it cannot break definiteness; it only
+    // acts on coordinates that Q lifted above their cap).
+    apply_cap(Pn, config_.variance_cap);
+    add_process_noise(x_, u, dt, Pn);
+    apply_cap(Pn, config_.variance_cap);
+    if (!Pn.allFinite()) return Status::kNanDetected;  // the current x_, P_ are untouched
+    Status st = Status::kOk;
+    const bool healthy = checks_after_predict(config_.pd_check) ? positive_definite(Pn) : diagonal_healthy(Pn);
+    if (!healthy) {  // the predicted P is repaired and committed; the status says so
+      repair_covariance(Pn, config_.variance_floor, config_.variance_cap);
+      st = Status::kNotPositiveDefinite;
+    }
+    x_ = x_new;
+    cur_ = 1 - cur_;
+    lower_only_ = true;
+    return worst(st, Traits::finish(model_, x_, P_[cur_]));
+  }
+
+  Model model_;
+  Config config_;
+  State x_;
+  // Current and scratch covariance: a rejected step never touches the current one. Between
+  // calls only the lower triangle of the current one may be valid (lower_only_); it is
+  // mirrored once, when a full matrix is needed (prediction, dense update, covariance()).
+  mutable Covariance P_[2];
+  mutable bool lower_only_ = false;
+  int cur_ = 0;
+  bool initialized_ = false;
+  UpdateInfo<Scalar> last_;
+};
+
+}  // namespace detail
+}  // namespace gust
