@@ -151,9 +151,9 @@ int parse_args(int argc, char** argv, Args& args) {
   }
   if (args.input.empty()) return usage_error("no input file");
   const gust::Validation vc = args.csv.validate();
-  if (!vc) return usage_error(vc.message());
+  if (!vc) return usage_error(std::string(vc.message()));
   const gust::Validation vf = args.fit.validate();
-  if (!vf) return usage_error(vf.message());
+  if (!vf) return usage_error(std::string(vf.message()));
   return 0;
 }
 

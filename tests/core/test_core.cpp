@@ -1,11 +1,16 @@
 // Tests of gust/core: status names, named index slices, validation messages, assert handler.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
 #include "gust/core/assert.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/index.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
@@ -132,4 +137,57 @@ TEST_CASE("finite checks", "[core]") {
   REQUIRE_FALSE(gust::all_finite(a));
   REQUIRE(gust::clamp(5.0, 0.0, 1.0) == 1.0);
   REQUIRE(gust::gravity_W<float>().z() == Approx(-9.81f));
+}
+
+TEST_CASE("validation messages format numbers like printf %g without a heap", "[core]") {
+  const auto msg = [](double v) {
+    gust::Validation y;
+    y.positive("v", -v);
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "v must be > 0 (got %g)", -v);
+    return std::make_pair(std::string(y.message()), std::string(buf));
+  };
+  for (double v : {1.0, 2.5, 1e-300, 3.14159265, 123456.0, 999999.5, 1234567.0, 1e-5, 0.0001, 1e200,
+                   4.9e-324, 1.7976931348623157e308, 0.1, 100.0, 1e5, 999.9999}) {
+    const auto m = msg(v);
+    INFO("v = " << v);
+    CHECK(m.first == m.second);
+  }
+  gust::Validation inf;
+  inf.finite("x", std::numeric_limits<double>::infinity());
+  CHECK(inf.message() == "x must be finite (got inf)");
+  gust::Validation nan;
+  nan.positive("x", std::numeric_limits<double>::quiet_NaN());
+  CHECK(nan.message() == "x must be > 0 (got nan)");
+  // A message longer than the buffer is truncated, never overflows, and is still a failure.
+  gust::Validation longv(std::string(200, 'p'));
+  longv.require(false, std::string(300, 'f'), "must be short");
+  CHECK_FALSE(longv.ok());
+  CHECK(longv.message().size() < gust::Validation::kCapacity);
+  CHECK(std::strlen(longv.c_str()) == longv.message().size());
+  // A failure with an empty field name and reason is still a failure.
+  gust::Validation empty;
+  empty.require(false, "", "");
+  CHECK_FALSE(empty.ok());
+}
+
+TEST_CASE("worst() ranks statuses by severity", "[core]") {
+  using gust::Status;
+  // Issue 15: kFallback used to outrank kNanDetected because worst() compared declaration
+  // order; a warning must never hide a failure.
+  CHECK(gust::worst(Status::kFallback, Status::kNanDetected) == Status::kNanDetected);
+  CHECK(gust::worst(Status::kNanDetected, Status::kFallback) == Status::kNanDetected);
+  CHECK(gust::worst(Status::kGated, Status::kNotPositiveDefinite) == Status::kNotPositiveDefinite);
+  CHECK(gust::worst(Status::kSaturated, Status::kOk) == Status::kSaturated);
+  CHECK(gust::worst(Status::kMaxIter, Status::kQpFailure) == Status::kQpFailure);
+  CHECK(gust::worst(Status::kInvalidConfig, Status::kNanDetected) == Status::kInvalidConfig);
+  const Status order[] = {Status::kOk,          Status::kSaturated,      Status::kGated,
+                          Status::kMaxIter,     Status::kMinStep,        Status::kFallback,
+                          Status::kInvalidDt,   Status::kNanInput,       Status::kInvalidArgument,
+                          Status::kNotInitialized, Status::kInfeasible,  Status::kQpFailure,
+                          Status::kNotPositiveDefinite, Status::kNanDetected, Status::kInvalidConfig};
+  for (std::size_t i = 1; i < sizeof(order) / sizeof(order[0]); ++i) {
+    CHECK(gust::severity(order[i - 1]) < gust::severity(order[i]));
+    CHECK(std::string(gust::to_string(order[i])) != "unknown");
+  }
 }

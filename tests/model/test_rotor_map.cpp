@@ -34,7 +34,7 @@ gust::RotorMap<Scalar> generic_map() {
   return m;
 }
 
-std::string message_of(const gust::Validation& v) { return v.message(); }
+std::string message_of(const gust::Validation& v) { return std::string(v.message()); }
 
 }  // namespace
 

@@ -15,8 +15,8 @@ template struct gust::VehicleParams<double, 4>;
 template struct gust::VehicleParams<double, 6>;
 
 namespace {
-std::string message_of(const gust::VehicleParams<double, 4>& p) { return p.validate().message(); }
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+std::string message_of(const gust::VehicleParams<double, 4>& p) { return std::string(p.validate().message()); }
+bool contains(std::string_view s, std::string_view what) { return s.find(what) != std::string::npos; }
 }  // namespace
 
 TEST_CASE("Hummingbird preset: values, hover command and voltage scaling", "[model][vehicle]") {

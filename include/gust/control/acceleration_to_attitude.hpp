@@ -25,6 +25,7 @@
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 
 namespace gust {

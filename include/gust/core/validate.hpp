@@ -1,115 +1,235 @@
-// Configuration validation: every config struct has `Validation validate() const` that names
-// the first bad field ("ekf.sigma_force must be > 0 (got -1)"); constructors call
-// `throw_if_invalid()`, which throws std::invalid_argument with that message. Runs once at
-// setup, never on a hot path, so std::string is fine here.
+// Configuration validation without exceptions or heap: every config struct has
+// `Validation validate() const`, which names the first bad field and its allowed range
+// ("disturbance_filter.sigma_force must be > 0 (got -1)"). A run-time object built from an
+// invalid configuration does not throw: it reports `configured() == false`, its hot calls
+// return Status::kInvalidConfig with safe outputs, and `validation()` says why. The message
+// lives in a fixed buffer, so this works on a microcontroller with no heap and no exceptions.
 #pragma once
 
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
-#include <string>
+#include <cstddef>
 #include <string_view>
 
 #include <Eigen/Core>
 
 namespace gust {
 
+namespace detail {
+
+/// Appends `s` to the NUL-terminated buffer buf[0, cap), truncating; returns the new length.
+inline std::size_t append(char* buf, std::size_t len, std::size_t cap, std::string_view s) noexcept {
+  for (char c : s) {
+    if (len + 1 >= cap) break;
+    buf[len++] = c;
+  }
+  buf[len] = '\0';
+  return len;
+}
+
+/// Appends a number formatted like printf's "%g" (6 significant digits, trailing zeros
+/// stripped, exponent form below 1e-4 and from 1e6). Hand-written so that no libc formatter
+/// (which may allocate on newlib) is needed.
+inline std::size_t append_number(char* buf, std::size_t len, std::size_t cap, double v) noexcept {
+  if (std::isnan(v)) return append(buf, len, cap, "nan");
+  if (v < 0.0 || (v == 0.0 && std::signbit(v))) {
+    len = append(buf, len, cap, "-");
+    v = -v;
+  }
+  if (std::isinf(v)) return append(buf, len, cap, "inf");
+  if (v == 0.0) return append(buf, len, cap, "0");
+  int e = static_cast<int>(std::floor(std::log10(v)));
+  // Six significant digits as an integer d in [1e5, 1e6); the scaling is split in two so
+  // that neither factor overflows at the ends of the double range.
+  const int shift = 5 - e;
+  const double scaled = v * std::pow(10.0, shift / 2) * std::pow(10.0, shift - shift / 2);
+  long long d = std::llround(scaled);
+  if (d >= 1000000) {
+    d = (d + 5) / 10;
+    ++e;
+  } else if (d < 100000) {
+    d *= 10;
+    --e;
+  }
+  char digits[7];
+  for (int i = 5; i >= 0; --i) {
+    digits[i] = static_cast<char>('0' + d % 10);
+    d /= 10;
+  }
+  digits[6] = '\0';
+  int last = 5;  // last significant digit after stripping trailing zeros
+  while (last > 0 && digits[last] == '0') --last;
+  char out[32];
+  std::size_t n = 0;
+  if (e >= -4 && e < 6) {
+    if (e >= 0) {
+      for (int i = 0; i <= e; ++i) out[n++] = digits[i];
+      if (last > e) {
+        out[n++] = '.';
+        for (int i = e + 1; i <= last; ++i) out[n++] = digits[i];
+      }
+    } else {
+      out[n++] = '0';
+      out[n++] = '.';
+      for (int i = 0; i < -e - 1; ++i) out[n++] = '0';
+      for (int i = 0; i <= last; ++i) out[n++] = digits[i];
+    }
+  } else {
+    out[n++] = digits[0];
+    if (last > 0) {
+      out[n++] = '.';
+      for (int i = 1; i <= last; ++i) out[n++] = digits[i];
+    }
+    out[n++] = 'e';
+    out[n++] = e < 0 ? '-' : '+';
+    const int a = e < 0 ? -e : e;
+    if (a >= 100) out[n++] = static_cast<char>('0' + a / 100);
+    out[n++] = static_cast<char>('0' + (a / 10) % 10);
+    out[n++] = static_cast<char>('0' + a % 10);
+  }
+  return append(buf, len, cap, std::string_view(out, n));
+}
+
+}  // namespace detail
+
 class Validation {
  public:
-  explicit Validation(std::string_view prefix = {}) : prefix_(prefix) {}
+  /// Room for the qualified field name and the reason; longer messages are truncated.
+  static constexpr std::size_t kCapacity = 192;
 
-  bool ok() const noexcept { return message_.empty(); }
+  explicit Validation(std::string_view prefix = {}) noexcept {
+    prefix_len_ = detail::append(prefix_, 0, sizeof(prefix_), prefix);
+  }
+
+  bool ok() const noexcept { return !failed_; }
   explicit operator bool() const noexcept { return ok(); }
   /// Empty when valid; otherwise "field must be ... (got ...)" for the first failure.
-  const std::string& message() const noexcept { return message_; }
+  std::string_view message() const noexcept { return std::string_view(message_, len_); }
+  /// The message as a NUL-terminated string (for printf-style logging).
+  const char* c_str() const noexcept { return message_; }
 
   /// Fails with "<field> <what>" when `condition` is false.
-  Validation& require(bool condition, std::string_view field, std::string_view what) {
-    if (ok() && !condition) message_ = qualified(field) + " " + std::string(what);
+  Validation& require(bool condition, std::string_view field, std::string_view what) noexcept {
+    if (ok() && !condition) {
+      start(field);
+      add(" ");
+      add(what);
+    }
     return *this;
   }
 
-  Validation& finite(std::string_view field, double v) {
+  Validation& finite(std::string_view field, double v) noexcept {
     return check(std::isfinite(v), field, "must be finite", v);
   }
-  Validation& positive(std::string_view field, double v) {
+  Validation& positive(std::string_view field, double v) noexcept {
     return check(std::isfinite(v) && v > 0.0, field, "must be > 0", v);
   }
-  Validation& non_negative(std::string_view field, double v) {
+  Validation& non_negative(std::string_view field, double v) noexcept {
     return check(std::isfinite(v) && v >= 0.0, field, "must be >= 0", v);
   }
-  Validation& in_range(std::string_view field, double v, double lo, double hi) {
-    std::ostringstream what;
-    what << "must be in [" << lo << ", " << hi << "]";
-    return check(std::isfinite(v) && v >= lo && v <= hi, field, what.str(), v);
+  Validation& in_range(std::string_view field, double v, double lo, double hi) noexcept {
+    if (ok() && !(std::isfinite(v) && v >= lo && v <= hi)) {
+      start(field);
+      add(" must be in [");
+      number(lo);
+      add(", ");
+      number(hi);
+      add("] (got ");
+      number(v);
+      add(")");
+    }
+    return *this;
   }
-  Validation& less(std::string_view field_lo, double lo, std::string_view field_hi, double hi) {
+  Validation& less(std::string_view field_lo, double lo, std::string_view field_hi, double hi) noexcept {
     if (ok() && !(lo < hi)) {
-      std::ostringstream os;
-      os << qualified(field_lo) << " must be < " << qualified(field_hi) << " (got " << lo
-         << " >= " << hi << ")";
-      message_ = os.str();
+      start(field_lo);
+      add(" must be < ");
+      add_qualified(field_hi);
+      add(" (got ");
+      number(lo);
+      add(" >= ");
+      number(hi);
+      add(")");
     }
     return *this;
   }
 
   template <typename Derived>
-  Validation& all_finite(std::string_view field, const Eigen::MatrixBase<Derived>& m) {
-    for (Eigen::Index i = 0; i < m.size() && ok(); ++i)
-      check(std::isfinite(static_cast<double>(m.derived().coeff(i))), indexed(field, i),
-            "must be finite", static_cast<double>(m.derived().coeff(i)));
+  Validation& all_finite(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
+    for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
+      const double x = static_cast<double>(m.derived().coeff(i));
+      if (!std::isfinite(x)) indexed_failure(field, i, "must be finite", x);
+    }
     return *this;
   }
   template <typename Derived>
-  Validation& all_positive(std::string_view field, const Eigen::MatrixBase<Derived>& m) {
-    for (Eigen::Index i = 0; i < m.size() && ok(); ++i)
-      positive(indexed(field, i), static_cast<double>(m.derived().coeff(i)));
+  Validation& all_positive(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
+    for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
+      const double x = static_cast<double>(m.derived().coeff(i));
+      if (!(std::isfinite(x) && x > 0.0)) indexed_failure(field, i, "must be > 0", x);
+    }
     return *this;
   }
   template <typename Derived>
-  Validation& all_non_negative(std::string_view field, const Eigen::MatrixBase<Derived>& m) {
-    for (Eigen::Index i = 0; i < m.size() && ok(); ++i)
-      non_negative(indexed(field, i), static_cast<double>(m.derived().coeff(i)));
+  Validation& all_non_negative(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
+    for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
+      const double x = static_cast<double>(m.derived().coeff(i));
+      if (!(std::isfinite(x) && x >= 0.0)) indexed_failure(field, i, "must be >= 0", x);
+    }
     return *this;
   }
 
   /// Takes over the first failure of a nested config validated on its own.
-  Validation& merge(const Validation& nested) {
-    if (ok() && !nested.ok()) message_ = qualified(nested.message_);
-    return *this;
-  }
-
-  /// Throws std::invalid_argument with the message when invalid.
-  void throw_if_invalid() const {
-    if (!ok()) throw std::invalid_argument(message_);
-  }
-
- private:
-  Validation& check(bool condition, std::string_view field, std::string_view what, double got) {
-    if (ok() && !condition) {
-      std::ostringstream os;
-      os << qualified(field) << " " << what << " (got " << got << ")";
-      message_ = os.str();
+  Validation& merge(const Validation& nested) noexcept {
+    if (ok() && !nested.ok()) {
+      start(std::string_view{});
+      if (prefix_len_ > 0) len_ = detail::append(message_, len_, kCapacity, ".");
+      add(nested.message());
     }
     return *this;
   }
-  std::string qualified(std::string_view field) const {
-    return prefix_.empty() ? std::string(field) : prefix_ + "." + std::string(field);
-  }
-  static std::string indexed(std::string_view field, Eigen::Index i) {
-    return std::string(field) + "[" + std::to_string(i) + "]";
-  }
 
-  std::string prefix_;
-  std::string message_;
+ private:
+  Validation& check(bool condition, std::string_view field, std::string_view what, double got) noexcept {
+    if (ok() && !condition) {
+      start(field);
+      add(" ");
+      add(what);
+      add(" (got ");
+      number(got);
+      add(")");
+    }
+    return *this;
+  }
+  void indexed_failure(std::string_view field, Eigen::Index i, std::string_view what, double got) noexcept {
+    start(field);
+    add("[");
+    number(static_cast<double>(i));
+    add("] ");
+    add(what);
+    add(" (got ");
+    number(got);
+    add(")");
+  }
+  // Begins the message with the qualified field name "prefix.field".
+  void start(std::string_view field) noexcept {
+    failed_ = true;
+    len_ = 0;
+    message_[0] = '\0';
+    add_qualified(field);
+  }
+  void add_qualified(std::string_view field) noexcept {
+    add(std::string_view(prefix_, prefix_len_));
+    if (prefix_len_ > 0 && !field.empty()) add(".");
+    add(field);
+  }
+  void add(std::string_view s) noexcept { len_ = detail::append(message_, len_, kCapacity, s); }
+  void number(double v) noexcept { len_ = detail::append_number(message_, len_, kCapacity, v); }
+
+  char prefix_[48] = {};
+  char message_[kCapacity] = {};
+  std::size_t prefix_len_ = 0;
+  std::size_t len_ = 0;
+  bool failed_ = false;
 };
-
-/// Validates a config with a `validate()` member and throws std::invalid_argument naming
-/// the bad field. For constructors: `explicit Foo(Config c) : cfg_(validated(std::move(c)))`.
-template <typename Config>
-const Config& validated(const Config& config) {
-  config.validate().throw_if_invalid();
-  return config;
-}
 
 }  // namespace gust

@@ -10,6 +10,7 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/estimation/filter_model.hpp"

@@ -11,6 +11,7 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/index.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"

@@ -18,6 +18,7 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/model/mixer.hpp"
@@ -113,7 +114,7 @@ class DisturbanceEstimator {
       : filter_(std::move(filter)), mixer_(std::move(mixer)), cfg_(validated(config)) {
     Validation v("disturbance_estimator");
     v.require(!(cfg_.max_step > filter_.config().max_dt), "max_step", "must be <= the filter's max_dt");
-    v.throw_if_invalid();
+    throw_if_invalid(v);
     v_min_ = cfg_.min_voltage_ratio * mixer_.params().voltage_nominal;
     v_max_ = cfg_.max_voltage_ratio * mixer_.params().voltage_nominal;
   }

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/index.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"

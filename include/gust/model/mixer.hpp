@@ -41,6 +41,7 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/vehicle.hpp"

@@ -11,6 +11,7 @@
 
 #include "gust/core/index.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 #include "gust/geometry/so3.hpp"

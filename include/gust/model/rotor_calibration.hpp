@@ -28,6 +28,7 @@
 
 #include <Eigen/Dense>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/rotor_sample.hpp"

@@ -30,6 +30,7 @@
 #include <utility>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/rotor_sample.hpp"

@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/mpc/config.hpp"
 #include "gust/mpc/cost.hpp"

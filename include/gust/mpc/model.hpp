@@ -22,6 +22,7 @@
 
 #include "gust/core/index.hpp"
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 
@@ -87,7 +88,7 @@ class ShootingModel {
   ShootingModel(const ModelParams<Scalar>& params, Scalar Ts) : p_(validated(params)), h_(Ts) {
     Validation v("shooting_model");
     v.positive("Ts", static_cast<double>(Ts));
-    v.throw_if_invalid();
+    throw_if_invalid(v);
     attitude_coefficients(Scalar(-1) / p_.tau_roll, p_.k_roll / p_.tau_roll, roll_);
     attitude_coefficients(Scalar(-1) / p_.tau_pitch, p_.k_pitch / p_.tau_pitch, pitch_);
   }

@@ -11,6 +11,7 @@
 
 #include <optional>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/sim/disturbance.hpp"
 #include "gust/sim/wind.hpp"
 

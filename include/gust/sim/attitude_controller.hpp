@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "gust/control/controller.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 #include "gust/geometry/so3.hpp"

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 
 namespace gust::sim {

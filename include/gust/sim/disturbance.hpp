@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "gust/core/types.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rigid_body.hpp"
 

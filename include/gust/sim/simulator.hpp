@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rigid_body.hpp"
 #include "gust/model/vehicle.hpp"

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/sim/random.hpp"
 

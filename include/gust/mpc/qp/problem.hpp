@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/mpc/qp/dims.hpp"

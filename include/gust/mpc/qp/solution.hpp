@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/mpc/qp/dims.hpp"

@@ -12,6 +12,7 @@
 #include <cstddef>
 
 #include "gust/core/status.hpp"
+#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/mpc/qp/active_set.hpp"
 #include "gust/mpc/qp/dims.hpp"
