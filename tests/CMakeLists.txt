@@ -12,8 +12,13 @@ target_compile_definitions(gust_test_helpers INTERFACE
   GUST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GUST_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-add_library(gust_catch_main OBJECT catch_main.cpp helpers/alloc_counter.cpp)
-target_link_libraries(gust_catch_main PUBLIC Catch2::Catch2 gust::gust gust_project_options gust_test_helpers)
+# Catch2's runner is not code under test: it is compiled once, without optimisation or
+# sanitizers (under ASan at -O1 it alone took two minutes), and linked into every area.
+add_library(gust_catch_main OBJECT catch_main.cpp)
+target_link_libraries(gust_catch_main PRIVATE Catch2::Catch2 gust::gust gust_test_helpers)
+target_compile_options(gust_catch_main PRIVATE -O0 -g0)
+add_library(gust_alloc_counter OBJECT helpers/alloc_counter.cpp)
+target_link_libraries(gust_alloc_counter PRIVATE gust::gust gust_project_options gust_test_helpers)
 
 
 # gust_add_test_area(<area> [LIBS ...]) builds tests/<area>/test_*.cpp into gust_tests_<area>.
@@ -24,7 +29,7 @@ function(gust_add_test_area area)
     return()
   endif()
   set(exe gust_tests_${area})
-  add_executable(${exe} ${sources} $<TARGET_OBJECTS:gust_catch_main>)
+  add_executable(${exe} ${sources} $<TARGET_OBJECTS:gust_catch_main> $<TARGET_OBJECTS:gust_alloc_counter>)
   target_link_libraries(${exe} PRIVATE gust::gust gust_project_options gust_test_helpers
                                        Catch2::Catch2 ${ARG_LIBS})
   catch_discover_tests(${exe} TEST_PREFIX "${area}/" TEST_SPEC "~[.soak]")

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/Core>
@@ -55,16 +56,50 @@ class Rng {
     return Eigen::Vector3d(uniform(-M_PI, M_PI), sign * (M_PI / 2 - uniform(0.0, max_eps)),
                            uniform(-M_PI, M_PI));
   }
+  /// Random SPD matrix Q diag(d) Qᵀ with log-uniform eigenvalues d in [min_eig, max_eig] and Q
+  /// the orthogonal factor of a Gaussian matrix (Householder QR, Eigen's sign convention).
+  /// Plain loops: Eigen's HouseholderQR costs seconds of compile time per size.
   template <int N>
   Eigen::Matrix<double, N, N> spd(double min_eig = 0.1, double max_eig = 10.0) {
     Eigen::Matrix<double, N, N> A;
     for (int i = 0; i < N; ++i)
       for (int j = 0; j < N; ++j) A(i, j) = normal();
-    Eigen::HouseholderQR<Eigen::Matrix<double, N, N>> qr(A);
-    const Eigen::Matrix<double, N, N> Q = qr.householderQ();
+    Eigen::Matrix<double, N, N> V = Eigen::Matrix<double, N, N>::Zero();
+    double tau[N];
+    for (int k = 0; k < N; ++k) {
+      double tail = 0.0;
+      for (int i = k + 1; i < N; ++i) tail += A(i, k) * A(i, k);
+      const double c0 = A(k, k);
+      V(k, k) = 1.0;
+      tau[k] = 0.0;
+      if (!(tail > std::numeric_limits<double>::min())) continue;
+      double beta = std::sqrt(c0 * c0 + tail);
+      if (c0 >= 0.0) beta = -beta;
+      for (int i = k + 1; i < N; ++i) V(i, k) = A(i, k) / (c0 - beta);
+      tau[k] = (beta - c0) / beta;
+      for (int j = k; j < N; ++j) {
+        double s = 0.0;
+        for (int i = k; i < N; ++i) s += V(i, k) * A(i, j);
+        for (int i = k; i < N; ++i) A(i, j) -= tau[k] * V(i, k) * s;
+      }
+    }
+    Eigen::Matrix<double, N, N> Q = Eigen::Matrix<double, N, N>::Identity();
+    for (int k = N - 1; k >= 0; --k)
+      for (int c = 0; c < N; ++c) {
+        double s = 0.0;
+        for (int i = k; i < N; ++i) s += V(i, k) * Q(i, c);
+        for (int i = k; i < N; ++i) Q(i, c) -= tau[k] * V(i, k) * s;
+      }
     Eigen::Matrix<double, N, 1> d;
     for (int i = 0; i < N; ++i) d(i) = std::exp(uniform(std::log(min_eig), std::log(max_eig)));
-    return Q * d.asDiagonal() * Q.transpose();
+    Eigen::Matrix<double, N, N> P;
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < N; ++i) {
+        double s = 0.0;
+        for (int k = 0; k < N; ++k) s += Q(i, k) * d(k) * Q(j, k);
+        P(i, j) = s;
+      }
+    return P;
   }
   std::mt19937& engine() { return gen_; }
 
