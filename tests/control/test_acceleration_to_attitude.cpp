@@ -4,6 +4,8 @@
 // heading branch, NaN input, config validation; float and double.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -209,5 +211,10 @@ TEST_CASE("setpoint config validation names the bad field", "[control][setpoint]
   c = {};
   c.mass = -1;
   CHECK(c.validate().message().find("setpoint.mass") != std::string::npos);
-  CHECK_THROWS_AS(gust::AccelerationToAttitude<double>(c), std::invalid_argument);
+  const gust::AccelerationToAttitude<double> a2a(c);
+  gust_test::check_unconfigured(a2a, "setpoint.mass");
+  gust::AttitudeThrustSetpoint<double> sp;
+  CHECK(a2a.compute(Eigen::Vector3d::Zero(), 0.0, &sp) == gust::Status::kInvalidConfig);
+  CHECK(sp.thrust == 0.0);
+  CHECK(sp.q_W_B.coeffs().allFinite());
 }

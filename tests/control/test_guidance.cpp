@@ -6,6 +6,8 @@
 // bad input; float.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -439,7 +441,10 @@ TEST_CASE("guidance config validation names the bad field", "[control][guidance]
   c = {};
   c.corner_radius = -0.1;
   CHECK(c.validate().message().find("guidance.corner_radius") != std::string::npos);
-  CHECK_THROWS_AS(G(c), std::invalid_argument);
+  gust_test::check_unconfigured(G(c), "guidance.corner_radius");
+  G g(c);
+  CHECK(g.set_path({Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX()}) == gust::Status::kInvalidConfig);
+  CHECK(g.update(Eigen::Vector3d::Zero()) == gust::Status::kInvalidConfig);
 }
 
 TEST_CASE("float guidance follows a rounded path", "[control][guidance][float]") {

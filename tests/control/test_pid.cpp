@@ -6,6 +6,8 @@
 // attitude loop; limits under random input; NaN/Inf and dt handling; config validation; float.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -447,7 +449,12 @@ TEST_CASE("PID config validation names the bad field", "[control][pid]") {
   c = {};
   c.max_dt = 0;
   CHECK(c.validate().message().find("pid.max_dt") != std::string::npos);
-  CHECK_THROWS_AS(Pid(c), std::invalid_argument);
+  gust_test::check_unconfigured(Pid(c), "pid.max_dt");
+  Pid unconfigured(c);
+  gust::AttitudeThrustSetpoint<double> sp;
+  gust::ControllerInput<double> in;
+  CHECK(unconfigured.compute(in, &sp) == gust::Status::kInvalidConfig);
+  CHECK(sp.thrust == 0.0);
 }
 
 TEST_CASE("float PID holds a hover under a constant force with feed-forward", "[control][pid][float]") {
@@ -507,8 +514,8 @@ TEST_CASE("PID large-error modifications: integration band and approach-speed ca
   CHECK(t.p.y() == Approx(c.kp.y() * -0.05));
   Pid::Config bad;
   bad.integration_band.y() = 0.0;
-  CHECK_THROWS_WITH(Pid(bad), Catch::Contains("integration_band"));
+  gust_test::check_unconfigured(Pid(bad), "integration_band");
   bad = Pid::Config{};
   bad.max_approach_speed.z() = -1.0;
-  CHECK_THROWS_WITH(Pid(bad), Catch::Contains("max_approach_speed"));
+  gust_test::check_unconfigured(Pid(bad), "max_approach_speed");
 }

@@ -5,6 +5,8 @@
 // and a fault that clears when good data return. Both filters.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -183,8 +185,16 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
 TEST_CASE("front end configuration is validated", "[estimation][frontend][config]") {
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.max_step = 1.0;  // above the filter's max_dt (0.5 s)
-  CHECK_THROWS_WITH((gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4>(vehicle(), filter_config(), ec)),
-                    Catch::Contains("max_step"));
+  const gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> est(vehicle(), filter_config(), ec);
+  gust_test::check_unconfigured(est, "max_step");
+  {
+    auto e = est;
+    gust::Vec<double, 4> u = gust::Vec<double, 4>::Constant(0.5);
+    const auto z = gust::VehicleMeasurement<double>::from_euler(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                                Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    CHECK(e.step(0.0, u, 11.1, z) == gust::Status::kInvalidConfig);
+    CHECK_FALSE(e.estimate().valid);
+  }
   ec = {};
   ec.fault_after = 0;
   CHECK(ec.validate().message().find("fault_after") != std::string::npos);

@@ -5,6 +5,8 @@
 // partial measurements, EKF/UKF agreement, and force/torque step responses in closed loop.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -20,6 +22,9 @@
 using gust_test::rel_error;
 
 namespace {
+
+// The disturbance UKF with the full 2N + 1-point transform instead of the exact shortcut.
+using FullUkf = gust::DisturbanceUkf<double, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
 
 using Vec18 = Eigen::Matrix<double, 18, 1>;
 using Mat18 = Eigen::Matrix<double, 18, 18>;
@@ -92,7 +97,7 @@ TEST_CASE("block-sparse F P Fᵀ equals the dense product", "[estimation][ekf][s
     const Mat18 dense = F * P * F.transpose();
     Mat18 blocks;
     model.predict_covariance(x, u, dt, P, blocks);
-    gust::detail::mirror_lower(blocks);  // the hook fills the lower triangle
+    gust::mirror_lower(blocks);  // the hook fills the lower triangle
     INFO("sample " << i);
     REQUIRE(rel_error(blocks, dense) < 1e-12);
   }
@@ -101,10 +106,10 @@ TEST_CASE("block-sparse F P Fᵀ equals the dense product", "[estimation][ekf][s
 TEST_CASE("UKF linear substructure equals the full unscented transform", "[estimation][ukf][structure]") {
   auto cfg = config();
   auto full_cfg = cfg;
-  full_cfg.ukf_linear_substructure = false;
   gust_test::Rng rng(33);
   for (int i = 0; i < 20; ++i) {
-    gust::DisturbanceUkf<double> reduced(cfg), full(full_cfg);
+    gust::DisturbanceUkf<double> reduced(cfg);
+    FullUkf full(full_cfg);
     const Vec19 x = to_ukf_state(random_state(rng));
     const Mat18 P = rng.spd<18>(1e-4, 0.05);
     REQUIRE(reduced.initialize(x, P) == gust::Status::kOk);
@@ -265,13 +270,22 @@ TEST_CASE("disturbance filters reject bad input with the state untouched", "[est
   // Config validation names the field.
   auto bad = config();
   bad.sigma_force = -1;
-  CHECK_THROWS_WITH(gust::DisturbanceEkf<double>(bad), Catch::Contains("sigma_force"));
+  gust_test::check_unconfigured(gust::DisturbanceEkf<double>(bad), "sigma_force");
+  {
+    gust::DisturbanceEkf<double> unconfigured(bad);
+    const auto z0 = gust::VehicleMeasurement<double>::from_euler(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                                 Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    CHECK(unconfigured.initialize(z0) == gust::Status::kInvalidConfig);
+    CHECK(unconfigured.predict(Input::Zero(), 0.01) == gust::Status::kInvalidConfig);
+    CHECK(unconfigured.update(z0) == gust::Status::kInvalidConfig);
+    CHECK_FALSE(unconfigured.initialized());
+  }
   bad = config();
   bad.body.mass = 0;
-  CHECK_THROWS_WITH(gust::DisturbanceUkf<double>(bad), Catch::Contains("mass"));
+  gust_test::check_unconfigured(gust::DisturbanceUkf<double>(bad), "mass");
   bad = config();
   bad.ukf_alpha = 2;
-  CHECK_THROWS_WITH(gust::DisturbanceUkf<double>(bad), Catch::Contains("alpha"));
+  gust_test::check_unconfigured(gust::DisturbanceUkf<double>(bad), "alpha");
 }
 
 TEST_CASE("EKF and UKF agree on an open-loop scenario", "[estimation][ekf][ukf]") {

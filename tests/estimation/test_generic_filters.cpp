@@ -5,6 +5,8 @@
 // gating, resets, and rejection of bad input with the state untouched.
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -359,7 +361,7 @@ TEST_CASE("Mahalanobis gate rejects outliers, reset_to_measurement recovers", "[
   CHECK(ekf.state()(1) == -3);
   CHECK(ekf.covariance()(0, 0) == m.r(0));
   CHECK(ekf.covariance()(0, 2) == 0);
-  CHECK(gust::detail::positive_definite(ekf.covariance()));
+  CHECK(gust::positive_definite(ekf.covariance()));
   CHECK(ekf.update(m, Vec2(10.1, -3)) == gust::Status::kOk);
 }
 
@@ -368,7 +370,7 @@ TEST_CASE("filter and sigma-point configurations are validated", "[estimation][c
   CHECK(c.validate().ok());
   c.alpha = 0;
   CHECK_FALSE(c.validate().ok());
-  CHECK_THROWS_AS(gust::Ukf<CvModel>(CvModel{}, c), std::invalid_argument);
+  gust_test::check_unconfigured(gust::Ukf<CvModel>(CvModel{}, c), "alpha");
   c.alpha = 1;
   c.kappa = -5;  // N + κ < 0
   CHECK(c.validate().message().find("kappa") != std::string::npos);
@@ -382,7 +384,7 @@ TEST_CASE("filter and sigma-point configurations are validated", "[estimation][c
   f.variance_floor(2) = 2;
   f.variance_cap(2) = 1;
   CHECK_FALSE(f.validate().ok());
-  CHECK_THROWS_AS(gust::Ekf<CvModel>(CvModel{}, f), std::invalid_argument);
+  gust_test::check_unconfigured(gust::Ekf<CvModel>(CvModel{}, f), "variance_floor");
 
   // Weights: Σ w_m = 1, and the scaled transform reproduces the covariance of a linear map.
   const auto w = gust::SigmaWeights<double>::compute(4, 0.5, 2.0, 1.0);
@@ -398,7 +400,7 @@ TEST_CASE("variance caps and floors are applied", "[estimation][health]") {
   REQUIRE(ekf.initialize(Vec4::Zero(), initial_cov()) == gust::Status::kOk);
   for (int k = 0; k < 200; ++k) REQUIRE(ekf.predict(Vec2::Zero(), 0.5) == gust::Status::kOk);
   for (int i = 0; i < 4; ++i) CHECK(ekf.covariance()(i, i) <= c.variance_cap(i) * (1 + 1e-12));
-  CHECK(gust::detail::positive_definite(ekf.covariance()));
+  CHECK(gust::positive_definite(ekf.covariance()));
   PosMeas m;
   m.r = Vec2(1e-8, 1e-8);
   for (int k = 0; k < 5; ++k) REQUIRE(ekf.update(m, Vec2(0, 0)) == gust::Status::kOk);

@@ -14,6 +14,9 @@
 
 namespace {
 
+// The disturbance UKF with the full 2N + 1-point transform instead of the exact shortcut.
+using FullUkf = gust::DisturbanceUkf<double, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
+
 // A small model exercising the generic paths the disturbance filters do not use: full Q,
 // numerical transition Jacobian, dense measurement with numerical H, unscented update.
 struct Pendulum {
@@ -59,9 +62,8 @@ TEST_CASE("disturbance filters allocate nothing in predict/update", "[estimation
   gust::DisturbanceEkf<double> ekf(cfg);
   gust::DisturbanceUkf<double> ukf(cfg);
   auto full_cfg = cfg;
-  full_cfg.ukf_linear_substructure = false;
   full_cfg.pd_check = gust::PdCheck::kAlways;
-  gust::DisturbanceUkf<double> ukf_full(full_cfg);
+  FullUkf ukf_full(full_cfg);
   gust_test::HoverSim sim(3);
   // Inputs prepared outside the guarded region.
   std::vector<gust::DisturbanceInput<double>> u;

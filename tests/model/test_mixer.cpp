@@ -6,6 +6,8 @@
 // memory and time of each one down).
 #include <catch2/catch.hpp>
 
+#include "helpers/config_check.hpp"
+
 #include <cmath>
 #include <limits>
 #include <random>
@@ -280,11 +282,20 @@ TEST_CASE("allocation with NaN input gives a status and no NaN output", "[model]
 TEST_CASE("mixer construction validates its inputs", "[model][mixer]") {
   auto p = gust::hummingbird_700g();
   p.mass = 0;
-  REQUIRE_THROWS_WITH((gust::Mixer<double, 4>(p)), Catch::Contains("vehicle.mass"));
+  gust_test::check_unconfigured(gust::Mixer<double, 4>(p), "vehicle.mass");
+  {
+    const gust::Mixer<double, 4> bad(p);
+    gust::Mixer<double, 4>::Mix mix;
+    CHECK(bad.mix(Eigen::Vector4d::Constant(0.5), 11.1, mix) == gust::Status::kInvalidConfig);
+    CHECK(mix.wrench.allFinite());
+    gust::Mixer<double, 4>::Allocation al;
+    CHECK(bad.allocate(Eigen::Vector4d(7, 0, 0, 0), 11.1, al) == gust::Status::kInvalidConfig);
+    CHECK(al.command.allFinite());
+  }
   gust::MixerOptions<double> o;
   o.max_iterations = 0;
-  REQUIRE_THROWS_WITH((gust::Mixer<double, 4>(gust::hummingbird_700g(), o)),
-                      Catch::Contains("mixer.max_iterations must be >= 1"));
+  gust_test::check_unconfigured(gust::Mixer<double, 4>(gust::hummingbird_700g(), o),
+                                "mixer.max_iterations must be >= 1");
   const gust::Mixer<double, 4> mixer(gust::hummingbird_700g());
   // Pseudo-inverse of the hover allocation matrix.
   REQUIRE((mixer.allocation_matrix() * mixer.allocation_pseudo_inverse()).isApprox(Eigen::Matrix4d::Identity(), 1e-12));

@@ -135,12 +135,16 @@ TEST_CASE("torque-free rotation conserves angular momentum and energy", "[model]
 TEST_CASE("rigid-body parameters are validated", "[model]") {
   gust::RigidBody<double>::Params p;
   p.mass = 0;
-  REQUIRE_THROWS_WITH(gust::RigidBody<double>(p), Catch::Contains("rigid_body.mass"));
+  CHECK(std::string(p.validate().message()).find("rigid_body.mass") != std::string::npos);
+  CHECK_FALSE(gust::RigidBody<double>(p).configured());
+  CHECK(gust::RigidBody<double>(p).mass() == 1.0);  // the default body, never an invalid one
   p.mass = 1;
   p.inertia(0, 1) = 0.5;
-  REQUIRE_THROWS_WITH(gust::RigidBody<double>(p), Catch::Contains("symmetric"));
+  CHECK(std::string(p.validate().message()).find("symmetric") != std::string::npos);
+  CHECK_FALSE(gust::RigidBody<double>(p).configured());
   p.inertia = -Eigen::Matrix3d::Identity();
-  REQUIRE_THROWS_WITH(gust::RigidBody<double>(p), Catch::Contains("positive definite"));
+  CHECK(std::string(p.validate().message()).find("positive definite") != std::string::npos);
+  CHECK_FALSE(gust::RigidBody<double>(p).configured());
 }
 
 template class gust::RigidBody<float>;

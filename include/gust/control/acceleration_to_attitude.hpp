@@ -25,7 +25,6 @@
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 
 namespace gust {
@@ -97,9 +96,13 @@ class AccelerationToAttitude {
   };
 
   AccelerationToAttitude() : AccelerationToAttitude(Config{}) {}
+  /// Never throws: with an invalid config, configured() is false and compute() returns
+  /// kInvalidConfig with a level, zero-thrust setpoint (a vehicle must not be armed then).
   explicit AccelerationToAttitude(const Config& config)
-      : cfg_(validated(config)), tan_max_tilt_(std::tan(cfg_.max_tilt)) {}
+      : cfg_(config), configured_(config.validate().ok()), tan_max_tilt_(std::tan(cfg_.max_tilt)) {}
 
+  bool configured() const noexcept { return configured_; }
+  Validation validation() const { return cfg_.validate(); }
   const Config& config() const noexcept { return cfg_; }
   Scalar hover_thrust() const noexcept { return cfg_.mass * Scalar(kGravity); }
 
@@ -118,6 +121,12 @@ class AccelerationToAttitude {
   /// (non-finite input; the output is the level hover of hover_setpoint()).
   Status compute(const Vec3<Scalar>& a_des_W, Scalar yaw, AttitudeThrustSetpoint<Scalar>* out,
                  Vec3<Scalar>* a_achieved_W = nullptr) const noexcept {
+    if (out == nullptr) return Status::kInvalidArgument;
+    if (!configured_) {
+      *out = AttitudeThrustSetpoint<Scalar>{};
+      if (a_achieved_W != nullptr) a_achieved_W->setZero();
+      return Status::kInvalidConfig;
+    }
     if (!all_finite(a_des_W) || !is_finite(yaw)) {
       *out = hover_setpoint(yaw);
       if (a_achieved_W != nullptr) a_achieved_W->setZero();
@@ -174,6 +183,7 @@ class AccelerationToAttitude {
   static constexpr Scalar kTinySpecificForce = Scalar(1e-6);
 
   Config cfg_;
+  bool configured_ = false;
   Scalar tan_max_tilt_;
 };
 

@@ -43,7 +43,6 @@
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/so3.hpp"
 
@@ -131,7 +130,13 @@ class PathGuidance final : public ReferenceSource<Scalar> {
   };
 
   PathGuidance() : PathGuidance(Config{}) {}
-  explicit PathGuidance(const Config& config) : cfg_(validated(config)) {}
+  /// Never throws: with an invalid config, configured() is false, set_path() and update()
+  /// return kInvalidConfig and no path is ever set (reference_at() stays NaN, which every
+  /// controller rejects); validation() names the bad field.
+  explicit PathGuidance(const Config& config) : cfg_(config), configured_(config.validate().ok()) {}
+
+  bool configured() const noexcept { return configured_; }
+  Validation validation() const { return cfg_.validate(); }
 
   const Config& config() const noexcept { return cfg_; }
 
@@ -139,6 +144,7 @@ class PathGuidance final : public ReferenceSource<Scalar> {
   /// its start. Consecutive duplicate points are dropped. Returns kInvalidArgument (bad count)
   /// or kNanInput (non-finite point) and leaves the previous path untouched on failure.
   Status set_path(const Vec3<Scalar>* waypoints, int count) noexcept {
+    if (!configured_) return Status::kInvalidConfig;
     if (waypoints == nullptr || count < 1 || count > MaxWaypoints) return Status::kInvalidArgument;
     for (int i = 0; i < count; ++i)
       if (!all_finite(waypoints[i])) return Status::kNanInput;
@@ -181,6 +187,7 @@ class PathGuidance final : public ReferenceSource<Scalar> {
   /// progress to the closest point (earliest one on ties). Returns kNotInitialized without a
   /// path, kNanInput for a non-finite position (progress and errors unchanged).
   Status update(const Vec3<Scalar>& p_W) noexcept {
+    if (!configured_) return Status::kInvalidConfig;
     if (!has_path()) return Status::kNotInitialized;
     if (!all_finite(p_W)) return Status::kNanInput;
     if (!holding_) {
@@ -636,6 +643,7 @@ class PathGuidance final : public ReferenceSource<Scalar> {
   static constexpr Scalar kMinTurn = Scalar(1024) * std::numeric_limits<Scalar>::epsilon();
 
   Config cfg_;
+  bool configured_ = false;
   std::array<Vec3<Scalar>, static_cast<std::size_t>(MaxWaypoints)> wp_{};
   std::array<Primitive, static_cast<std::size_t>(kMaxPrimitives)> prim_{};
   std::array<Scalar, static_cast<std::size_t>(kMaxPrimitives + 1)> knot_limit_{};

@@ -27,7 +27,6 @@
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 
@@ -95,8 +94,13 @@ class PidPositionController final : public PositionController<Scalar> {
   };
 
   PidPositionController() : PidPositionController(Config{}) {}
+  /// Never throws: with an invalid config, configured() is false and compute() returns
+  /// kInvalidConfig with a level, zero-thrust setpoint; validation() names the bad field.
   explicit PidPositionController(const Config& config)
-      : cfg_(validated(config)), a2att_(cfg_.setpoint) {}
+      : cfg_(config), configured_(config.validate().ok()), a2att_(cfg_.setpoint) {}
+
+  bool configured() const noexcept { return configured_; }
+  Validation validation() const { return cfg_.validate(); }
 
   const Config& config() const noexcept { return cfg_; }
   const Terms& terms() const noexcept { return terms_; }
@@ -108,6 +112,11 @@ class PidPositionController final : public PositionController<Scalar> {
   void set_disturbance_feedforward(bool on) noexcept { cfg_.disturbance_feedforward = on; }
 
   Status compute(const ControllerInput<Scalar>& in, AttitudeThrustSetpoint<Scalar>* out) noexcept override {
+    if (out == nullptr) return Status::kInvalidArgument;
+    if (!configured_) {
+      *out = AttitudeThrustSetpoint<Scalar>{};
+      return Status::kInvalidConfig;
+    }
     if (in.reference == nullptr) return safe_hover(Status::kInvalidArgument, out);
     const PositionReference<Scalar> ref = in.reference->reference_at(Scalar(0));
     const RigidBodyState<Scalar>& x = in.state;
@@ -182,6 +191,7 @@ class PidPositionController final : public PositionController<Scalar> {
   }
 
   Config cfg_;
+  bool configured_ = false;
   AccelerationToAttitude<Scalar> a2att_;
   Vec3<Scalar> integral_ = Vec3<Scalar>::Zero();
   Terms terms_{};

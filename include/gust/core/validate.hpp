@@ -12,12 +12,21 @@
 
 #include <Eigen/Core>
 
+// The formatting of a failure runs once, at setup, and only when something is wrong: it is
+// kept out of line so that the checks themselves stay a compare and a branch at each call
+// site (inlining the formatting into every check made each validate() slow to compile).
+#if defined(__GNUC__) || defined(__clang__)
+#define GUST_COLD __attribute__((noinline, cold))
+#else
+#define GUST_COLD
+#endif
+
 namespace gust {
 
 namespace detail {
 
 /// Appends `s` to the NUL-terminated buffer buf[0, cap), truncating; returns the new length.
-inline std::size_t append(char* buf, std::size_t len, std::size_t cap, std::string_view s) noexcept {
+GUST_COLD inline std::size_t append(char* buf, std::size_t len, std::size_t cap, std::string_view s) noexcept {
   for (char c : s) {
     if (len + 1 >= cap) break;
     buf[len++] = c;
@@ -29,7 +38,7 @@ inline std::size_t append(char* buf, std::size_t len, std::size_t cap, std::stri
 /// Appends a number formatted like printf's "%g" (6 significant digits, trailing zeros
 /// stripped, exponent form below 1e-4 and from 1e6). Hand-written so that no libc formatter
 /// (which may allocate on newlib) is needed.
-inline std::size_t append_number(char* buf, std::size_t len, std::size_t cap, double v) noexcept {
+GUST_COLD inline std::size_t append_number(char* buf, std::size_t len, std::size_t cap, double v) noexcept {
   if (std::isnan(v)) return append(buf, len, cap, "nan");
   if (v < 0.0 || (v == 0.0 && std::signbit(v))) {
     len = append(buf, len, cap, "-");
@@ -96,9 +105,9 @@ class Validation {
   /// Room for the qualified field name and the reason; longer messages are truncated.
   static constexpr std::size_t kCapacity = 192;
 
-  explicit Validation(std::string_view prefix = {}) noexcept {
-    prefix_len_ = detail::append(prefix_, 0, sizeof(prefix_), prefix);
-  }
+  explicit Validation(std::string_view prefix = {}) noexcept { set_prefix(prefix, -1); }
+  /// Prefix "name[index]", for one element of an array of configs (e.g. "rotor_map[2]").
+  Validation(std::string_view prefix, int index) noexcept { set_prefix(prefix, index); }
 
   bool ok() const noexcept { return !failed_; }
   explicit operator bool() const noexcept { return ok(); }
@@ -107,49 +116,58 @@ class Validation {
   /// The message as a NUL-terminated string (for printf-style logging).
   const char* c_str() const noexcept { return message_; }
 
-  /// Fails with "<field> <what>" when `condition` is false.
-  Validation& require(bool condition, std::string_view field, std::string_view what) noexcept {
-    if (ok() && !condition) {
-      start(field);
-      add(" ");
-      add(what);
+  /// Composes the reason of a failure piece by piece, without a heap:
+  ///   if (!cond) v.fail("inertia") << "must satisfy ... (principal moments " << l0 << ")";
+  /// Only the first failure of a Validation is kept; a writer on a failed one writes nothing.
+  class Writer {
+   public:
+    Writer& operator<<(std::string_view s) noexcept {
+      if (v_ != nullptr) v_->add(s);
+      return *this;
     }
-    return *this;
+    Writer& operator<<(const char* s) noexcept { return *this << std::string_view(s); }
+    Writer& operator<<(double x) noexcept {
+      if (v_ != nullptr) v_->number(x);
+      return *this;
+    }
+    Writer& operator<<(float x) noexcept { return *this << static_cast<double>(x); }
+    Writer& operator<<(int x) noexcept { return *this << static_cast<double>(x); }
+
+   private:
+    friend class Validation;
+    explicit Writer(Validation* v) noexcept : v_(v) {}
+    Validation* v_;
+  };
+  /// Starts the failure "<prefix>.<field> " (no-op writer if a failure is already recorded).
+  Writer fail(std::string_view field) noexcept { return Writer(ok() ? begin_failure(field, -1) : nullptr); }
+  /// The same for element `index` of an array field: "<prefix>.<field>[index] ".
+  Writer fail(std::string_view field, int index) noexcept {
+    return Writer(ok() ? begin_failure(field, index) : nullptr);
   }
 
+  /// Fails with "<field> <what>" when `condition` is false.
+  Validation& require(bool condition, std::string_view field, std::string_view what) noexcept {
+    if (ok() && !condition) fail_with(field, what);
+    return *this;
+  }
   Validation& finite(std::string_view field, double v) noexcept {
-    return check(std::isfinite(v), field, "must be finite", v);
+    if (ok() && !std::isfinite(v)) fail_got(field, -1, "must be finite", v);
+    return *this;
   }
   Validation& positive(std::string_view field, double v) noexcept {
-    return check(std::isfinite(v) && v > 0.0, field, "must be > 0", v);
+    if (ok() && !(std::isfinite(v) && v > 0.0)) fail_got(field, -1, "must be > 0", v);
+    return *this;
   }
   Validation& non_negative(std::string_view field, double v) noexcept {
-    return check(std::isfinite(v) && v >= 0.0, field, "must be >= 0", v);
+    if (ok() && !(std::isfinite(v) && v >= 0.0)) fail_got(field, -1, "must be >= 0", v);
+    return *this;
   }
   Validation& in_range(std::string_view field, double v, double lo, double hi) noexcept {
-    if (ok() && !(std::isfinite(v) && v >= lo && v <= hi)) {
-      start(field);
-      add(" must be in [");
-      number(lo);
-      add(", ");
-      number(hi);
-      add("] (got ");
-      number(v);
-      add(")");
-    }
+    if (ok() && !(std::isfinite(v) && v >= lo && v <= hi)) fail_range(field, v, lo, hi);
     return *this;
   }
   Validation& less(std::string_view field_lo, double lo, std::string_view field_hi, double hi) noexcept {
-    if (ok() && !(lo < hi)) {
-      start(field_lo);
-      add(" must be < ");
-      add_qualified(field_hi);
-      add(" (got ");
-      number(lo);
-      add(" >= ");
-      number(hi);
-      add(")");
-    }
+    if (ok() && !(lo < hi)) fail_less(field_lo, lo, field_hi, hi);
     return *this;
   }
 
@@ -157,7 +175,7 @@ class Validation {
   Validation& all_finite(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
     for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
       const double x = static_cast<double>(m.derived().coeff(i));
-      if (!std::isfinite(x)) indexed_failure(field, i, "must be finite", x);
+      if (!std::isfinite(x)) fail_got(field, static_cast<int>(i), "must be finite", x);
     }
     return *this;
   }
@@ -165,7 +183,7 @@ class Validation {
   Validation& all_positive(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
     for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
       const double x = static_cast<double>(m.derived().coeff(i));
-      if (!(std::isfinite(x) && x > 0.0)) indexed_failure(field, i, "must be > 0", x);
+      if (!(std::isfinite(x) && x > 0.0)) fail_got(field, static_cast<int>(i), "must be > 0", x);
     }
     return *this;
   }
@@ -173,49 +191,78 @@ class Validation {
   Validation& all_non_negative(std::string_view field, const Eigen::MatrixBase<Derived>& m) noexcept {
     for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
       const double x = static_cast<double>(m.derived().coeff(i));
-      if (!(std::isfinite(x) && x >= 0.0)) indexed_failure(field, i, "must be >= 0", x);
+      if (!(std::isfinite(x) && x >= 0.0)) fail_got(field, static_cast<int>(i), "must be >= 0", x);
     }
     return *this;
   }
 
   /// Takes over the first failure of a nested config validated on its own.
   Validation& merge(const Validation& nested) noexcept {
-    if (ok() && !nested.ok()) {
-      start(std::string_view{});
-      if (prefix_len_ > 0) len_ = detail::append(message_, len_, kCapacity, ".");
-      add(nested.message());
-    }
+    if (ok() && !nested.ok()) fail_nested(nested);
     return *this;
   }
 
  private:
-  Validation& check(bool condition, std::string_view field, std::string_view what, double got) noexcept {
-    if (ok() && !condition) {
-      start(field);
-      add(" ");
-      add(what);
-      add(" (got ");
-      number(got);
-      add(")");
+  GUST_COLD void set_prefix(std::string_view prefix, int index) noexcept {
+    prefix_len_ = detail::append(prefix_, 0, sizeof(prefix_), prefix);
+    if (index >= 0) {
+      prefix_len_ = detail::append(prefix_, prefix_len_, sizeof(prefix_), "[");
+      prefix_len_ = detail::append_number(prefix_, prefix_len_, sizeof(prefix_), index);
+      prefix_len_ = detail::append(prefix_, prefix_len_, sizeof(prefix_), "]");
     }
-    return *this;
   }
-  void indexed_failure(std::string_view field, Eigen::Index i, std::string_view what, double got) noexcept {
-    start(field);
-    add("[");
-    number(static_cast<double>(i));
-    add("] ");
+  // "<prefix>.<field>[index] " and the failure recorded; returns this for a Writer.
+  GUST_COLD Validation* begin_failure(std::string_view field, int index) noexcept {
+    failed_ = true;
+    len_ = 0;
+    message_[0] = '\0';
+    add_qualified(field);
+    if (index >= 0) {
+      add("[");
+      number(index);
+      add("]");
+    }
+    add(" ");
+    return this;
+  }
+  GUST_COLD void fail_with(std::string_view field, std::string_view what) noexcept {
+    begin_failure(field, -1);
+    add(what);
+  }
+  GUST_COLD void fail_got(std::string_view field, int index, std::string_view what, double got) noexcept {
+    begin_failure(field, index);
     add(what);
     add(" (got ");
     number(got);
     add(")");
   }
-  // Begins the message with the qualified field name "prefix.field".
-  void start(std::string_view field) noexcept {
+  GUST_COLD void fail_range(std::string_view field, double v, double lo, double hi) noexcept {
+    begin_failure(field, -1);
+    add("must be in [");
+    number(lo);
+    add(", ");
+    number(hi);
+    add("] (got ");
+    number(v);
+    add(")");
+  }
+  GUST_COLD void fail_less(std::string_view field_lo, double lo, std::string_view field_hi, double hi) noexcept {
+    begin_failure(field_lo, -1);
+    add("must be < ");
+    add_qualified(field_hi);
+    add(" (got ");
+    number(lo);
+    add(" >= ");
+    number(hi);
+    add(")");
+  }
+  GUST_COLD void fail_nested(const Validation& nested) noexcept {
     failed_ = true;
     len_ = 0;
     message_[0] = '\0';
-    add_qualified(field);
+    add(std::string_view(prefix_, prefix_len_));
+    if (prefix_len_ > 0) add(".");
+    add(nested.message());
   }
   void add_qualified(std::string_view field) noexcept {
     add(std::string_view(prefix_, prefix_len_));

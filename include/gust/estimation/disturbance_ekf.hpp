@@ -11,16 +11,16 @@
 
 #include <Eigen/Core>
 
-#include "gust/core/exceptions.hpp"
 #include "gust/core/index.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/detail/disturbance_filter_base.hpp"
-#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/detail/disturbance_filter_base.hpp"
+#include "gust/estimation/detail/kalman_update.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/estimation/ekf.hpp"
 #include "gust/geometry/so3.hpp"
 #include "gust/model/rigid_body.hpp"
+#include "gust/numerics/covariance.hpp"
 
 namespace gust {
 
@@ -110,32 +110,59 @@ struct DisturbanceEkfModel {
   /// triangle of the sum is formed (all that gust::Ekf reads of P_out).
   void predict_covariance(const State& x, const Input& u, Scalar dt, const Covariance& P,
                           Covariance& P_out) const {
-    Mat<Scalar, 12, 12> J_x;
-    body.euler_jacobians(x.template head<rb_idx::kDim>(), wrench(x, u), &J_x, nullptr, nullptr);
-    const Mat3<Scalar> G_ve = dt * blk(J_x, rb_idx::vel, rb_idx::att);
-    const Mat3<Scalar> G_ee = dt * blk(J_x, rb_idx::att, rb_idx::att);
-    const Mat3<Scalar> G_ew = dt * blk(J_x, rb_idx::att, rb_idx::rate);
-    const Mat3<Scalar> G_ww = dt * blk(J_x, rb_idx::rate, rb_idx::rate);
-    const Mat3<Scalar> G_wt = dt * body.inertia_inverse();
+    const auto J = body.euler_jacobian_blocks(x.template head<rb_idx::kDim>(), u(dist_input_idx::thrust.start));
+    Mat3<Scalar> G[5];  // G_ve, G_ee, G_eω, G_ωω, G_ωη
+    G[0] = dt * J.vel_att;
+    G[1] = dt * J.att_att;
+    G[2] = dt * J.att_rate;
+    G[3] = dt * J.rate_rate;
+    G[4] = dt * body.inertia_inverse();
     const Scalar g_vf = dt / body.mass();
+    constexpr int N = kStateDim;
     constexpr int p = dist_idx::pos.start, v = dist_idx::vel.start, e = dist_idx::att.start,
                   w = dist_idx::rate.start, f = dist_idx::force.start, t = dist_idx::torque.start;
-    Mat<Scalar, kStateDim, 12> Z;  // P Gᵀ, columns [p v e ω]
-    Z.template middleCols<3>(p) = dt * P.template middleCols<3>(v);
-    Z.template middleCols<3>(v) = g_vf * P.template middleCols<3>(f);
-    add_times_transpose(P.template middleCols<3>(e), G_ve, Z.template middleCols<3>(v));
-    Z.template middleCols<3>(e).setZero();
-    add_times_transpose(P.template middleCols<3>(e), G_ee, Z.template middleCols<3>(e));
-    add_times_transpose(P.template middleCols<3>(w), G_ew, Z.template middleCols<3>(e));
-    Z.template middleCols<3>(w).setZero();
-    add_times_transpose(P.template middleCols<3>(w), G_ww, Z.template middleCols<3>(w));
-    add_times_transpose(P.template middleCols<3>(t), G_wt, Z.template middleCols<3>(w));
-    Mat<Scalar, 12, 12> W;  // G Z, rows [p v e ω]
-    W.template middleRows<3>(p) = dt * Z.template middleRows<3>(v);
-    W.template middleRows<3>(v).noalias() = G_ve * Z.template middleRows<3>(e) + g_vf * Z.template middleRows<3>(f);
-    W.template middleRows<3>(e).noalias() = G_ee * Z.template middleRows<3>(e) + G_ew * Z.template middleRows<3>(w);
-    W.template middleRows<3>(w).noalias() = G_ww * Z.template middleRows<3>(w) + G_wt * Z.template middleRows<3>(t);
-    assemble_lower<0>(P, Z, W, P_out);
+    // Z = P Gᵀ, columns [p v e ω]: each a combination of three or six columns of P.
+    Mat<Scalar, N, 12> Z;
+    const Scalar* Pd = P.data();
+    for (int c = 0; c < 3; ++c) {
+      const Scalar *Pv = Pd + (v + c) * N, *Pf = Pd + (f + c) * N;
+      const Scalar *Pe = Pd + e * N, *Pw = Pd + w * N, *Pt = Pd + t * N;
+      Scalar* Zp = Z.data() + (p + c) * N;
+      Scalar* Zv = Z.data() + (v + c) * N;
+      Scalar* Ze = Z.data() + (e + c) * N;
+      Scalar* Zw = Z.data() + (w + c) * N;
+      const Mat3<Scalar>&G_ve = G[0], &G_ee = G[1], &G_ew = G[2], &G_ww = G[3], &G_wt = G[4];
+      for (int r = 0; r < N; ++r) {
+        Zp[r] = dt * Pv[r];
+        Zv[r] = g_vf * Pf[r] + ((G_ve(c, 0) * Pe[r] + G_ve(c, 1) * Pe[N + r]) + G_ve(c, 2) * Pe[2 * N + r]);
+        Ze[r] = ((G_ee(c, 0) * Pe[r] + G_ee(c, 1) * Pe[N + r]) + G_ee(c, 2) * Pe[2 * N + r]) +
+                ((G_ew(c, 0) * Pw[r] + G_ew(c, 1) * Pw[N + r]) + G_ew(c, 2) * Pw[2 * N + r]);
+        Zw[r] = ((G_ww(c, 0) * Pw[r] + G_ww(c, 1) * Pw[N + r]) + G_ww(c, 2) * Pw[2 * N + r]) +
+                ((G_wt(c, 0) * Pt[r] + G_wt(c, 1) * Pt[N + r]) + G_wt(c, 2) * Pt[2 * N + r]);
+      }
+    }
+    // W = G Z on the rows [p v e ω], lower triangle: W(:, j) = G Z(:, j) by 3-row blocks.
+    Mat<Scalar, 12, 12> W;
+    for (int j = 0; j < 12; ++j) {
+      const Scalar* z = Z.data() + j * N;
+      for (int b = j / 3; b < 4; ++b)
+        for (int a = 0; a < 3; ++a) {
+          Scalar s;
+          if (b == 0) {
+            s = dt * z[v + a];
+          } else if (b == 1) {
+            s = ((G[0](a, 0) * z[e] + G[0](a, 1) * z[e + 1]) + G[0](a, 2) * z[e + 2]) + g_vf * z[f + a];
+          } else if (b == 2) {
+            s = ((G[1](a, 0) * z[e] + G[1](a, 1) * z[e + 1]) + G[1](a, 2) * z[e + 2]) +
+                ((G[2](a, 0) * z[w] + G[2](a, 1) * z[w + 1]) + G[2](a, 2) * z[w + 2]);
+          } else {
+            s = ((G[3](a, 0) * z[w] + G[3](a, 1) * z[w + 1]) + G[3](a, 2) * z[w + 2]) +
+                ((G[4](a, 0) * z[t] + G[4](a, 1) * z[t + 1]) + G[4](a, 2) * z[t + 2]);
+          }
+          W(3 * b + a, j) = s;
+        }
+    }
+    assemble_lower(P, Z, W, P_out);
   }
 
   Tangent process_noise_diagonal(const State&, const Input&, Scalar dt) const { return q_density * dt; }
@@ -179,27 +206,16 @@ struct DisturbanceEkfModel {
   }
 
  private:
-  // out += in · Gᵀ for an 18×3 column block and a 3×3 G, as column axpys.
-  template <class In, class Out>
-  static void add_times_transpose(const In& in, const Mat3<Scalar>& G, Out out) {
-    for (int c = 0; c < 3; ++c)
-      out.col(c) += G(c, 0) * in.col(0) + G(c, 1) * in.col(1) + G(c, 2) * in.col(2);
-  }
-  // Lower triangle of P + Z + Zᵀ + W, column B at a time (fixed-size segments).
-  template <int B>
+  // Lower triangle of P + Z + Zᵀ + W (Z and W have the 12 columns [p v e ω]).
   static void assemble_lower(const Covariance& P, const Mat<Scalar, kStateDim, 12>& Z,
                              const Mat<Scalar, 12, 12>& W, Covariance& out) {
-    if constexpr (B < kStateDim) {
-      constexpr int R = kStateDim - B;
-      if constexpr (B < 12) {
-        out.template block<R, 1>(B, B) = P.template block<R, 1>(B, B) + Z.template block<R, 1>(B, B);
-        out.template block<12 - B, 1>(B, B) +=
-            Z.template block<1, 12 - B>(B, B).transpose() + W.template block<12 - B, 1>(B, B);
-      } else {
-        out.template block<R, 1>(B, B) = P.template block<R, 1>(B, B);
-      }
-      assemble_lower<B + 1>(P, Z, W, out);
+    GUST_UNROLL
+    for (int j = 0; j < 12; ++j) {
+      for (int i = j; i < kStateDim; ++i) out(i, j) = P(i, j) + Z(i, j);
+      for (int i = j; i < 12; ++i) out(i, j) += Z(j, i) + W(i, j);
     }
+    for (int j = 12; j < kStateDim; ++j)
+      for (int i = j; i < kStateDim; ++i) out(i, j) = P(i, j);
   }
 };
 
@@ -225,7 +241,7 @@ class DisturbanceEkf
   static constexpr AttitudeForm kAttitudeForm = AttitudeForm::kEuler;
 
   explicit DisturbanceEkf(const Config& cfg = Config())
-      : Base(cfg, Model::from_config(validated(cfg)), cfg.filter_config()),
+      : Base(cfg, Model::from_config(cfg), cfg.filter_config()),
         pos_(Base::template make_group<PositionModel>(cfg.meas_sigma_pos, cfg.gate_pos)),
         vel_(Base::template make_group<VelocityModel>(cfg.meas_sigma_vel, cfg.gate_vel)),
         att_(Base::template make_group<AttitudeModel>(cfg.meas_sigma_att, cfg.gate_att)),

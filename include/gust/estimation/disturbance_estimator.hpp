@@ -18,7 +18,6 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/model/mixer.hpp"
@@ -105,16 +104,16 @@ class DisturbanceEstimator {
   using FilterConfig = DisturbanceFilterConfig<Scalar>;
 
   /// The filter built from `tuning` with the vehicle's mass and inertia, the mixer from the
-  /// vehicle's geometry and rotor maps. Throws std::invalid_argument naming a bad field.
+  /// vehicle's geometry and rotor maps. Never throws: with an invalid vehicle, tuning or
+  /// config the estimator is not configured(), step() returns kInvalidConfig, and
+  /// validation() names the bad field.
   explicit DisturbanceEstimator(const Vehicle& vehicle, const FilterConfig& tuning = FilterConfig(),
                                 const Config& config = Config())
       : DisturbanceEstimator(Filter(filter_config_for(vehicle, tuning)), MixerType(vehicle), config) {}
 
   DisturbanceEstimator(Filter filter, MixerType mixer, const Config& config = Config())
-      : filter_(std::move(filter)), mixer_(std::move(mixer)), cfg_(validated(config)) {
-    Validation v("disturbance_estimator");
-    v.require(!(cfg_.max_step > filter_.config().max_dt), "max_step", "must be <= the filter's max_dt");
-    throw_if_invalid(v);
+      : filter_(std::move(filter)), mixer_(std::move(mixer)), cfg_(config) {
+    configured_ = validation().ok();
     v_min_ = cfg_.min_voltage_ratio * mixer_.params().voltage_nominal;
     v_max_ = cfg_.max_voltage_ratio * mixer_.params().voltage_nominal;
   }
@@ -140,6 +139,19 @@ class DisturbanceEstimator {
     WrenchEstimate<Scalar> w = filter_.wrench_estimate();
     w.valid = health_ == EstimatorHealth::kHealthy || health_ == EstimatorHealth::kDegraded;
     return w;
+  }
+
+  bool configured() const noexcept { return configured_; }
+  /// Why the estimator is not configured (ok() when it is): the vehicle, the filter tuning,
+  /// then this config.
+  Validation validation() const {
+    Validation v = mixer_.validation();
+    if (v.ok()) v = filter_.validation();
+    if (v.ok()) v = cfg_.validate();
+    if (v.ok() && cfg_.max_step > filter_.config().max_dt)
+      v.fail("disturbance_estimator.max_step") << "must be <= the filter's max_dt (" << filter_.config().max_dt
+                                               << " s)";
+    return v;
   }
 
   EstimatorHealth health() const noexcept { return health_; }
@@ -168,6 +180,7 @@ class DisturbanceEstimator {
  private:
   Status step_impl(Scalar t, const Commands* commands, Scalar voltage, const Measurement& z) noexcept {
     using std::isfinite;
+    if (!configured_) return Status::kInvalidConfig;
     if (!isfinite(t)) return Status::kInvalidDt;
     if (!filter_.initialized()) {
       const Status si = filter_.initialize(z);
@@ -250,6 +263,7 @@ class DisturbanceEstimator {
   Filter filter_;
   MixerType mixer_;
   Config cfg_;
+  bool configured_ = false;
   Scalar v_min_ = Scalar(0), v_max_ = Scalar(0);
   Input u_ = Input::Zero();
   Scalar t_prev_ = Scalar(0);

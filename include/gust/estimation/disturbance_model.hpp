@@ -216,7 +216,6 @@ struct DisturbanceFilterConfig {
   Scalar ukf_alpha = Scalar(1);
   Scalar ukf_beta = Scalar(2);
   Scalar ukf_kappa = Scalar(0);
-  bool ukf_linear_substructure = true;
 
   Validation validate() const {
     Validation v("disturbance_filter");

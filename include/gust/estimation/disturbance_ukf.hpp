@@ -19,11 +19,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "gust/core/exceptions.hpp"
 #include "gust/core/index.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/detail/disturbance_filter_base.hpp"
+#include "gust/estimation/detail/disturbance_filter_base.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/estimation/ukf.hpp"
 #include "gust/geometry/mrp.hpp"
@@ -173,13 +172,15 @@ struct DisturbanceUkfModel {
   }
 };
 
-/// The disturbance UKF with its measurement groups (a front end for gust::Ukf).
-template <typename Scalar = double>
+/// The disturbance UKF with its measurement groups (a front end for gust::Ukf). ModelT is
+/// DisturbanceUkfModel<Scalar>, whose exact linear-substructure shortcut the UKF uses, or
+/// FullUnscentedTransform<DisturbanceUkfModel<Scalar>> for the full 37-point transform.
+template <typename Scalar = double, class ModelT = DisturbanceUkfModel<Scalar>>
 class DisturbanceUkf
-    : public detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::rate.start,
-                                           dist_ukf_idx::force.start, dist_ukf_idx::torque.start> {
-  using Base = detail::DisturbanceFilterBase<Ukf<DisturbanceUkfModel<Scalar>>, dist_ukf_idx::rate.start,
-                                             dist_ukf_idx::force.start, dist_ukf_idx::torque.start>;
+    : public detail::DisturbanceFilterBase<Ukf<ModelT>, dist_ukf_idx::rate.start, dist_ukf_idx::force.start,
+                                           dist_ukf_idx::torque.start> {
+  using Base = detail::DisturbanceFilterBase<Ukf<ModelT>, dist_ukf_idx::rate.start, dist_ukf_idx::force.start,
+                                             dist_ukf_idx::torque.start>;
 
  public:
   using typename Base::Config;
@@ -187,7 +188,7 @@ class DisturbanceUkf
   using typename Base::Input;
   using typename Base::Measurement;
   using typename Base::State;
-  using Model = DisturbanceUkfModel<Scalar>;
+  using Model = ModelT;
   using PositionModel = DirectVectorMeasurement<Scalar, dist_ukf_idx::pos.start, dist_idx::pos.start>;
   using VelocityModel = DirectVectorMeasurement<Scalar, dist_ukf_idx::vel.start, dist_idx::vel.start>;
   using AttitudeModel = QuaternionAttitudeMeasurement<Scalar, dist_ukf_idx::quat.start, dist_idx::att.start>;
@@ -195,7 +196,7 @@ class DisturbanceUkf
   static constexpr AttitudeForm kAttitudeForm = AttitudeForm::kQuaternion;
 
   explicit DisturbanceUkf(const Config& cfg = Config())
-      : Base(cfg, Model::from_config(validated(cfg)), ukf_config(cfg)),
+      : Base(cfg, Model::from_config(cfg), ukf_config(cfg)),
         pos_(Base::template make_group<PositionModel>(cfg.meas_sigma_pos, cfg.gate_pos)),
         vel_(Base::template make_group<VelocityModel>(cfg.meas_sigma_vel, cfg.gate_vel)),
         att_(Base::template make_group<AttitudeModel>(cfg.meas_sigma_att, cfg.gate_att)),
@@ -211,7 +212,6 @@ class DisturbanceUkf
     u.alpha = cfg.ukf_alpha;
     u.beta = cfg.ukf_beta;
     u.kappa = cfg.ukf_kappa;
-    u.use_linear_substructure = cfg.ukf_linear_substructure;
     return u;
   }
 

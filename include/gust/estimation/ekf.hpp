@@ -10,7 +10,7 @@
 // Hot path: no heap allocation, no exceptions, every call returns a gust::Status; bad input
 // (NaN/Inf, dt outside (0, max_dt], a model's domain check) leaves state and covariance as
 // they were. Initialisation, resets, the covariance buffers and the end of a prediction are
-// shared with Ukf<Model> in gust/detail/filter_core.hpp.
+// shared with Ukf<Model> in gust/estimation/detail/filter_core.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,8 +18,8 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
-#include "gust/detail/filter_core.hpp"
-#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/detail/filter_core.hpp"
+#include "gust/estimation/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"
 #include "gust/numerics/numerical_jacobian.hpp"
 
@@ -48,7 +48,7 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
 
   /// x ← f(x, u, dt), P ← cap(cap(F P Fᵀ) + Q), health check.
   Status predict(const Input& u, Scalar dt) noexcept {
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
     if (!u.allFinite()) return Status::kNanInput;
     if constexpr (Traits::kHasInputCheck) {
@@ -113,7 +113,7 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
   Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
                      MeasurementMask mask) noexcept {
     using MT = MeasurementTraits<Z, Model>;
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     if constexpr (MT::kHasCheck) {
       const Status s = meas.check(z, mask);
       if (s != Status::kOk) return s;
@@ -165,11 +165,11 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
     S += R;
     for (int i = 0; i < M; ++i)
       if (!mask_has(mask, i)) S(i, i) = Scalar(1);
-    detail::symmetrize_in_place(S);
+    symmetrize(S);
     Mat<Scalar, M, M> L = S;
-    if (!detail::cholesky_in_place(L)) return Status::kNotPositiveDefinite;
+    if (!cholesky_in_place(L)) return Status::kNotPositiveDefinite;
     Vec<Scalar, M> y = nu;
-    detail::cholesky_solve_in_place(L, y);
+    cholesky_solve_in_place(L, y);
     last_.nis = nu.dot(y);
     const Scalar gate = MT::gate(meas);
     if (gate_enabled(gate) && !(last_.nis <= gate)) {
@@ -180,7 +180,7 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
     Mat<Scalar, kTangentDim, M> K;
     for (int a = 0; a < kTangentDim; ++a) {
       Vec<Scalar, M> col = PHt.row(a).transpose();
-      detail::cholesky_solve_in_place(L, col);
+      cholesky_solve_in_place(L, col);
       K.row(a) = col.transpose();
     }
     const Tangent dx = K * nu;
@@ -193,10 +193,10 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
     Mat<Scalar, kTangentDim, M> KR;
     KR.noalias() = K * R;
     Pn.noalias() += KR * K.transpose();
-    detail::symmetrize_in_place(Pn);
-    detail::apply_floor(Pn, config_.variance_floor);
+    symmetrize(Pn);
+    apply_variance_floor(Pn, config_.variance_floor);
     if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (checks_after_update(config_.pd_check) && !detail::positive_definite(Pn)))
+        (checks_after_update(config_.pd_check) && !positive_definite(Pn)))
       return Status::kNotPositiveDefinite;  // computed out of place: nothing committed
     x_ = Traits::plus(model_, x_, dx);
     cur_ = 1 - cur_;

@@ -25,7 +25,7 @@
 // other measurements use the unscented transform (sigma points regenerated from the
 // predicted x̄, P) with a Cholesky solve for the gain and P⁺ = P − K S Kᵀ.
 // Initialisation, resets, the covariance buffers and the end of a prediction are shared with
-// Ekf<Model> in gust/detail/filter_core.hpp.
+// Ekf<Model> in gust/estimation/detail/filter_core.hpp.
 #pragma once
 
 #include <array>
@@ -37,8 +37,8 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
-#include "gust/detail/filter_core.hpp"
-#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/detail/filter_core.hpp"
+#include "gust/estimation/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"
 
 namespace gust {
@@ -48,8 +48,6 @@ struct UkfConfig : FilterConfig<Scalar, N> {
   Scalar alpha = Scalar(1);  ///< sigma-point spread, in (0, 1]
   Scalar beta = Scalar(2);   ///< prior-distribution parameter (2 is optimal for a Gaussian), ≥ 0
   Scalar kappa = Scalar(0);  ///< secondary scaling; N + κ must be > 0
-  /// Use the model's linear-substructure hook when it has one (exact; see the file comment).
-  bool use_linear_substructure = true;
 
   Validation validate(std::string_view prefix = "ukf") const {
     Validation v = FilterConfig<Scalar, N>::validate(prefix);
@@ -81,6 +79,19 @@ struct SigmaWeights {
     w.cov0 = w.mean0 + Scalar(1) - alpha * alpha + beta;
     w.other = Scalar(1) / (Scalar(2) * (ns + w.lambda));
     return w;
+  }
+};
+
+/// Model with its linear-substructure hook switched off, so that Ukf<FullUnscentedTransform<M>>
+/// runs the full 2N + 1-point transform of M (to cross-check the exact shortcut, or to time it).
+template <class M>
+struct FullUnscentedTransform : M {
+  static constexpr bool kUseLinearSubstructure = false;
+  FullUnscentedTransform() = default;
+  explicit FullUnscentedTransform(const M& m) : M(m) {}
+  template <class... A>
+  static FullUnscentedTransform from_config(const A&... a) {
+    return FullUnscentedTransform(M::from_config(a...));
   }
 };
 
@@ -143,20 +154,27 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     }
     return true;
   }
+  template <class T, class = void>
+  struct hook_enabled : std::true_type {};
+  template <class T>
+  struct hook_enabled<T, std::void_t<decltype(T::kUseLinearSubstructure)>>
+      : std::integral_constant<bool, T::kUseLinearSubstructure> {};
+
   static_assert(order_valid(),
                 "Model::kNonlinearIndices must hold distinct tangent indices in [0, kTangentDim)");
   static constexpr std::array<int, N> kOrder = make_order();
 
  public:
   /// The model provides the exact linear-substructure shortcut (see the file comment).
-  static constexpr bool kHasLinearSubstructure = kNl > 0 && kLin > 0 && has_linear_hook<Model>::value;
+  static constexpr bool kHasLinearSubstructure =
+      kNl > 0 && kLin > 0 && has_linear_hook<Model>::value && hook_enabled<Model>::value;
 
   explicit Ukf(const Model& model = Model(), const Config& config = Config())
       : Base(model, config),
         w_(SigmaWeights<Scalar>::compute(N, this->config_.alpha, this->config_.beta, this->config_.kappa)) {}
 
   Status predict(const Input& u, Scalar dt) noexcept {
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
     if (!u.allFinite()) return Status::kNanInput;
     if constexpr (Traits::kHasInputCheck) {
@@ -167,7 +185,7 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     State x_new;
     Status st;
     if constexpr (kHasLinearSubstructure) {
-      st = config_.use_linear_substructure ? propagate_reduced(u, dt, x_new) : propagate_full(u, dt, x_new);
+      st = propagate_reduced(u, dt, x_new);
     } else {
       st = propagate_full(u, dt, x_new);
     }
@@ -204,8 +222,8 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     const Covariance& P = P_[cur_];
     for (int b = 0; b < N; ++b)
       for (int a = 0; a < N; ++a) L(a, b) = P(kOrder[a], kOrder[b]);
-    if (detail::cholesky_in_place(L)) return true;
-    detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+    if (cholesky_in_place(L)) return true;
+    repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
     return false;
   }
 
@@ -228,8 +246,8 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     D_.colwise() -= dbar;
     Covariance& Pn = P_[1 - cur_];
     Pn.setZero();
-    detail::lower_rank_update(Pn, D_, 2 * N, w_.other);
-    detail::lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, w_.cov0);
+    lower_rank_update(Pn, D_, 2 * N, w_.other);
+    lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, w_.cov0);
     return Status::kOk;
   }
 
@@ -243,8 +261,8 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
       Mat<Scalar, kLin, kLin> C;
       for (int b = 0; b < kNl; ++b)
         for (int a = 0; a < kNl; ++a) L(a, b) = P(kOrder[a], kOrder[b]);
-      if (!detail::cholesky_in_place(L)) {
-        detail::repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
+      if (!cholesky_in_place(L)) {
+        repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
         return Status::kNotPositiveDefinite;
       }
       for (int c = 0; c < kLin; ++c) {
@@ -259,8 +277,8 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
         for (int a = 0; a < kLin; ++a) C(a, b) = P(kOrder[kNl + a], kOrder[kNl + b]);
       // C = P_ll − M Mᵀ with M = Mtᵀ (lower triangle, mirrored: the hook may read all of C).
       const Mat<Scalar, kLin, kNl> M = Mt.transpose();
-      detail::lower_rank_update(C, M, kNl, Scalar(-1));
-      detail::mirror_lower(C);
+      lower_rank_update(C, M, kNl, Scalar(-1));
+      mirror_lower(C);
       const State Y0 = model_.transition(x_, u, dt);
       if (!Y0.allFinite()) return Status::kNanDetected;
       for (int j = 0; j < kNl; ++j) {
@@ -277,9 +295,9 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
       Dn_.colwise() -= dbar;
       Covariance& Pn = P_[1 - cur_];
       model_.propagate_linear_covariance(C, u, dt, Pn);
-      detail::lower_rank_update(Pn, Dn_, 2 * kNl, w_.other);
+      lower_rank_update(Pn, Dn_, 2 * kNl, w_.other);
       const Scalar wd = w_.cov0 + Scalar(2 * kLin) * w_.other;
-      detail::lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, wd);
+      lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, wd);
       return Status::kOk;
     } else {
       (void)u;
@@ -293,7 +311,7 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
   Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
                      MeasurementMask mask) noexcept {
     using MT = MeasurementTraits<Z, Model>;
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     if constexpr (MT::kHasCheck) {
       const Status s = meas.check(z, mask);
       if (s != Status::kOk) return s;
@@ -351,11 +369,11 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
       S.col(i).setZero();
       S(i, i) = Scalar(1);
     }
-    detail::symmetrize_in_place(S);
+    symmetrize(S);
     Mat<Scalar, M, M> LS = S;
-    if (!detail::cholesky_in_place(LS)) return Status::kNotPositiveDefinite;
+    if (!cholesky_in_place(LS)) return Status::kNotPositiveDefinite;
     Vec<Scalar, M> y = nubar;
-    detail::cholesky_solve_in_place(LS, y);
+    cholesky_solve_in_place(LS, y);
     last_.nis = nubar.dot(y);
     const Scalar gate = MT::gate(meas);
     if (gate_enabled(gate) && !(last_.nis <= gate)) {
@@ -367,17 +385,17 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     Mat<Scalar, N, M> K;
     for (int a = 0; a < N; ++a) {
       Vec<Scalar, M> col = Pxz.row(a).transpose();
-      detail::cholesky_solve_in_place(LS, col);
+      cholesky_solve_in_place(LS, col);
       K.row(a) = col.transpose();
     }
     const Tangent dx = K * nubar;
     Covariance& Pn = P_[1 - cur_];
     Pn = P_[cur_];
     Pn.noalias() -= K * Pxz.transpose();
-    detail::symmetrize_in_place(Pn);
-    detail::apply_floor(Pn, config_.variance_floor);
+    symmetrize(Pn);
+    apply_variance_floor(Pn, config_.variance_floor);
     if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (checks_after_update(config_.pd_check) && !detail::positive_definite(Pn)))
+        (checks_after_update(config_.pd_check) && !positive_definite(Pn)))
       return Status::kNotPositiveDefinite;
     x_ = Traits::plus(model_, x_, dx);
     cur_ = 1 - cur_;

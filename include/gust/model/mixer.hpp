@@ -35,16 +35,14 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
-#include <Eigen/QR>
+#include <Eigen/Core>
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/vehicle.hpp"
+#include "gust/numerics/small_linalg.hpp"
 
 namespace gust {
 
@@ -94,9 +92,18 @@ class Mixer {
   using Mix = MixResult<Scalar, N>;
   using Allocation = AllocationResult<Scalar, N>;
 
-  /// Throws std::invalid_argument (naming the field) for invalid parameters or options.
+  /// The vehicle's validation, then the options'.
+  static Validation validate(const Params& params, const MixerOptions<Scalar>& options = {}) {
+    Validation v = params.validate();
+    if (v.ok()) v = options.validate();
+    return v;
+  }
+
+  /// Never throws: with invalid parameters or options the mixer is not configured(), every call
+  /// returns kInvalidConfig with safe outputs, and validation() names the bad field.
   explicit Mixer(const Params& params, const MixerOptions<Scalar>& options = {})
-      : params_(validated(params)), options_(validated(options)) {
+      : params_(params), options_(options), configured_(validate(params, options).ok()) {
+    if (!configured_) return;
     for (int i = 0; i < N; ++i) {
       x_(i) = params_.rotor_position_B(0, i);
       y_(i) = params_.rotor_position_B(1, i);
@@ -106,9 +113,7 @@ class Mixer {
     if constexpr (N > 4) {
       // Orthonormal basis of the null space of the hover allocation matrix: the last N − 4
       // columns of Q in the QR factorization Aᵀ = Q R (A has full row rank).
-      const Eigen::HouseholderQR<Mat<Scalar, N, 4>> qr(A_hover_.transpose());
-      const Mat<Scalar, N, N> Q = qr.householderQ();
-      null_basis_ = Q.template rightCols<N - 4>().transpose();
+      null_basis_ = null_space_rows(A_hover_);
     }
     // validate() proved full rank on the row-scaled matrix, so this cannot fail.
     Mat<Scalar, N, N> S;
@@ -118,6 +123,8 @@ class Mixer {
     solve_system(S, zero, Wrench::Zero(), B_hover_, o);
   }
 
+  bool configured() const noexcept { return configured_; }
+  Validation validation() const { return validate(params_, options_); }
   const Params& params() const noexcept { return params_; }
   const MixerOptions<Scalar>& options() const noexcept { return options_; }
   /// Allocation matrix linearized at hover and nominal voltage, and its pseudo-inverse.
@@ -127,9 +134,9 @@ class Mixer {
   /// Forward: commands (normalized) at battery voltage V → rotor thrusts, torques and the
   /// wrench. Commands outside [command_min, command_max] are clipped (kSaturated).
   Status mix(const VecN& command, Scalar voltage, Mix& out) const noexcept {
-    if (!all_finite(command) || !is_finite(voltage)) {
+    if (!configured_ || !all_finite(command) || !is_finite(voltage)) {
       out = Mix{};
-      out.status = Status::kNanInput;
+      out.status = configured_ ? Status::kNanInput : Status::kInvalidConfig;
       return out.status;
     }
     Status status = Status::kOk;
@@ -158,9 +165,9 @@ class Mixer {
   /// ∂wrench/∂command (4 × N) at `command`, V; columns of clipped commands are zero.
   Status wrench_jacobian(const VecN& command, Scalar voltage,
                          Mat<Scalar, 4, N>& J_w_u) const noexcept {
-    if (!all_finite(command) || !is_finite(voltage)) {
+    if (!configured_ || !all_finite(command) || !is_finite(voltage)) {
       J_w_u.setZero();
-      return Status::kNanInput;
+      return configured_ ? Status::kNanInput : Status::kInvalidConfig;
     }
     Status status = Status::kOk;
     for (int i = 0; i < N; ++i) {
@@ -184,9 +191,9 @@ class Mixer {
   /// for the priority order). On kNanInput the commands are command_min and the rest zero.
   Status allocate(const Wrench& desired, Scalar voltage, Allocation& out) const noexcept {
     out = Allocation{};
-    if (!all_finite(desired) || !is_finite(voltage)) {
-      out.command.setConstant(params_.command_min);
-      out.status = Status::kNanInput;
+    if (!configured_ || !all_finite(desired) || !is_finite(voltage)) {
+      out.command.setConstant(configured_ ? params_.command_min : Scalar(0));
+      out.status = configured_ ? Status::kNanInput : Status::kInvalidConfig;
       return out.status;
     }
     VecN lo, hi;
@@ -307,18 +314,19 @@ class Mixer {
       d(r) = Scalar(1) / n;
       DS.row(r) *= d(r);
     }
-    const Eigen::PartialPivLU<Mat<Scalar, N, N>> lu(DS);
+    int perm[N];
     // Rows are unit-norm, so a pivot this small means a (numerically) singular system.
     const Scalar tiny = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
-    if (!(lu.matrixLU().diagonal().cwiseAbs().minCoeff() > tiny)) return false;
-    Mat<Scalar, N, 4> D4 = Mat<Scalar, N, 4>::Zero();
-    for (int r = 0; r < 4; ++r) D4(r, r) = d(r);
-    B = lu.solve(D4);
-    VecN rhs;
+    if (!(lu_in_place(DS, perm) > tiny)) return false;
+    B.setZero();
+    for (int r = 0; r < 4; ++r) B(r, r) = d(r);
+    lu_solve_in_place(DS, perm, B);
+    Mat<Scalar, N, 1> rhs;
     rhs.template head<4>() = F.cwiseProduct(d.template head<4>());
     if constexpr (N > 4)
       rhs.template tail<N - 4>() = (null_basis_ * f).cwiseProduct(d.template tail<N - 4>());
-    o = f - lu.solve(rhs);
+    lu_solve_in_place(DS, perm, rhs);
+    o = f - rhs;
     return B.allFinite() && o.allFinite();
   }
 
@@ -426,11 +434,12 @@ class Mixer {
 
   Params params_;
   MixerOptions<Scalar> options_;
+  bool configured_ = false;
   VecN x_ = VecN::Zero();
   VecN y_ = VecN::Zero();
   VecN sigma_ = VecN::Zero();
-  Mat<Scalar, 4, N> A_hover_;
-  Mat<Scalar, N, 4> B_hover_;
+  Mat<Scalar, 4, N> A_hover_ = Mat<Scalar, 4, N>::Zero();
+  Mat<Scalar, N, 4> B_hover_ = Mat<Scalar, N, 4>::Zero();
   Mat<Scalar, (N > 4 ? N - 4 : 1), N> null_basis_ = Mat<Scalar, (N > 4 ? N - 4 : 1), N>::Zero();
 };
 

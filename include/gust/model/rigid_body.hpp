@@ -6,15 +6,14 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "gust/core/index.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 #include "gust/geometry/so3.hpp"
+#include "gust/model/mass_properties.hpp"
 #include "gust/numerics/integrators.hpp"
 
 namespace gust {
@@ -63,22 +62,20 @@ class RigidBody {
     Mat3<Scalar> inertia = Mat3<Scalar>::Identity();  ///< about the CoM, body frame [kg m²]
     Validation validate() const {
       Validation v("rigid_body");
-      v.positive("mass", static_cast<double>(mass));
-      v.all_finite("inertia", inertia);
-      v.require((inertia - inertia.transpose()).cwiseAbs().maxCoeff() <=
-                    Scalar(1e-9) * inertia.cwiseAbs().maxCoeff(),
-                "inertia", "must be symmetric");
-      if (v.ok()) {
-        Eigen::SelfAdjointEigenSolver<Mat3<Scalar>> es(inertia);
-        v.require(es.eigenvalues().minCoeff() > Scalar(0), "inertia", "must be positive definite");
-      }
+      validate_mass_properties(v, mass, inertia);
       return v;
     }
   };
 
   RigidBody() : RigidBody(Params{}) {}
+  /// Never throws: invalid parameters leave the body at the default (unit mass and inertia)
+  /// with configured() false, and validation() names the bad field.
   explicit RigidBody(const Params& params)
-      : params_(validated(params)), inertia_inv_(params_.inertia.inverse()) {}
+      : params_(params.validate().ok() ? params : Params{}),
+        inertia_inv_(params_.inertia.inverse()),
+        configured_(params.validate().ok()) {}
+
+  bool configured() const noexcept { return configured_; }
 
   const Params& params() const noexcept { return params_; }
   Scalar mass() const noexcept { return params_.mass; }
@@ -92,42 +89,68 @@ class RigidBody {
 
   /// Euler-angle form ẋ = f(x, T, η_prop, f_ext, η_ext), x = [p v e ω] (rb_idx).
   Vec12 euler_derivative(const Vec12& x, const Wrench<Scalar>& w) const {
-    const auto e = seg(x, rb_idx::att);
+    const EulerTrig<Scalar> t(x(rb_idx::att.start), x(rb_idx::att.start + 1), x(rb_idx::att.start + 2));
     const Vec3<Scalar> omega = seg(x, rb_idx::rate);
-    const Mat3<Scalar> R = rotation_from_euler(e);
+    const Mat3<Scalar> R = rotation_from_euler(t);
+    const Mat3<Scalar> W = euler_rates_from_body_rates_matrix(t);
+    const Vec3<Scalar> torque = w.eta_prop_B + w.eta_ext_B;
     Vec12 dx;
-    seg(dx, rb_idx::pos) = seg(x, rb_idx::vel);
-    seg(dx, rb_idx::vel) = (R.col(2) * w.thrust + w.f_ext_W) / params_.mass + gravity_W<Scalar>();
-    seg(dx, rb_idx::att) = euler_rates_from_body_rates_matrix(e) * omega;
-    seg(dx, rb_idx::rate) = angular_acceleration(omega, w.eta_prop_B + w.eta_ext_B);
+    for (int i = 0; i < 3; ++i) {
+      dx(rb_idx::pos.start + i) = x(rb_idx::vel.start + i);
+      dx(rb_idx::vel.start + i) = (R(i, 2) * w.thrust + w.f_ext_W(i)) / params_.mass + gravity_W<Scalar>()(i);
+    }
+    seg(dx, rb_idx::att) = W * omega;
+    seg(dx, rb_idx::rate) = angular_acceleration(omega, torque);
     return dx;
+  }
+
+  /// The state-dependent 3×3 blocks of J_x = ∂f/∂x of euler_derivative() (all other blocks
+  /// are 0 or the identity ∂ṗ/∂v): what a structured covariance prediction needs.
+  struct EulerJacobianBlocks {
+    Mat3<Scalar> vel_att;    ///< ∂v̇/∂e = ∂(R e_z)/∂e · T / m
+    Mat3<Scalar> att_att;    ///< ∂ė/∂e = ∂(W ω)/∂e
+    Mat3<Scalar> att_rate;   ///< ∂ė/∂ω = W(e)
+    Mat3<Scalar> rate_rate;  ///< ∂ω̇/∂ω = −J⁻¹ ([ω]× J − [Jω]×)
+  };
+  EulerJacobianBlocks euler_jacobian_blocks(const Vec12& x, Scalar thrust) const {
+    const EulerTrig<Scalar> t(x(rb_idx::att.start), x(rb_idx::att.start + 1), x(rb_idx::att.start + 2));
+    const Vec3<Scalar> omega = seg(x, rb_idx::rate);
+    EulerJacobianBlocks b;
+    b.vel_att = jacobian_rotated_vector_euler(t, Vec3<Scalar>(Scalar(0), Scalar(0), thrust));
+    b.vel_att /= params_.mass;
+    b.att_att = jacobian_euler_rates_euler(t, omega);
+    b.att_rate = euler_rates_from_body_rates_matrix(t);
+    const Vec3<Scalar> h = params_.inertia * omega;
+    const Mat3<Scalar> S_w = skew(omega), S_h = skew(h);
+    Mat3<Scalar> M = S_w * params_.inertia;
+    M -= S_h;
+    b.rate_rate = inertia_inv_ * M;
+    b.rate_rate = -b.rate_rate;
+    return b;
   }
 
   /// Analytic Jacobians of euler_derivative(): J_x = ∂f/∂x (12×12), J_u = ∂f/∂[T η_prop]
   /// (12×4), J_d = ∂f/∂[f_ext η_ext] (12×6). Any pointer may be null.
   void euler_jacobians(const Vec12& x, const Wrench<Scalar>& w, Mat12* J_x, Mat<Scalar, 12, 4>* J_u,
                        Mat<Scalar, 12, 6>* J_d) const {
-    const auto e = seg(x, rb_idx::att);
-    const Vec3<Scalar> omega = seg(x, rb_idx::rate);
     if (J_x != nullptr) {
+      const EulerJacobianBlocks b = euler_jacobian_blocks(x, w.thrust);
       J_x->setZero();
       blk(*J_x, rb_idx::pos, rb_idx::vel).setIdentity();
-      blk(*J_x, rb_idx::vel, rb_idx::att) =
-          jacobian_rotated_vector_euler(e, Vec3<Scalar>(Scalar(0), Scalar(0), w.thrust)) / params_.mass;
-      blk(*J_x, rb_idx::att, rb_idx::att) = jacobian_euler_rates_euler(e, omega);
-      blk(*J_x, rb_idx::att, rb_idx::rate) = euler_rates_from_body_rates_matrix(e);
-      // ∂(−J⁻¹ ω × Jω)/∂ω = −J⁻¹ ([ω]× J − [Jω]×)
-      blk(*J_x, rb_idx::rate, rb_idx::rate) =
-          -inertia_inv_ * (skew(omega) * params_.inertia - skew(Vec3<Scalar>(params_.inertia * omega)));
+      blk(*J_x, rb_idx::vel, rb_idx::att) = b.vel_att;
+      blk(*J_x, rb_idx::att, rb_idx::att) = b.att_att;
+      blk(*J_x, rb_idx::att, rb_idx::rate) = b.att_rate;
+      blk(*J_x, rb_idx::rate, rb_idx::rate) = b.rate_rate;
     }
     if (J_u != nullptr) {
       J_u->setZero();
-      J_u->template block<3, 1>(rb_idx::vel.start, 0) = rotation_from_euler(e).col(2) / params_.mass;
+      const Mat3<Scalar> R = rotation_from_euler(EulerTrig<Scalar>(seg(x, rb_idx::att)));
+      for (int i = 0; i < 3; ++i) (*J_u)(rb_idx::vel.start + i, 0) = R(i, 2) / params_.mass;
       J_u->template block<3, 3>(rb_idx::rate.start, 1) = inertia_inv_;
     }
     if (J_d != nullptr) {
       J_d->setZero();
-      J_d->template block<3, 3>(rb_idx::vel.start, 0) = Mat3<Scalar>::Identity() / params_.mass;
+      for (int i = 0; i < 3; ++i) (*J_d)(rb_idx::vel.start + i, i) = Scalar(1) / params_.mass;
       J_d->template block<3, 3>(rb_idx::rate.start, 3) = inertia_inv_;
     }
   }
@@ -180,6 +203,7 @@ class RigidBody {
  private:
   Params params_;
   Mat3<Scalar> inertia_inv_;  // 3×3: an explicit inverse is allowed and computed once
+  bool configured_ = true;
 };
 
 }  // namespace gust

@@ -16,7 +16,6 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
-#include <sstream>
 #include <string_view>
 #include <type_traits>
 
@@ -79,40 +78,32 @@ struct RotorMap {
   /// non-negative over the range. df/du = (a1 + b1 V) + 2 (a2 + b2 V) u is bilinear in (u, V),
   /// so its minimum over the rectangle is at a corner: checking the four corners is exact.
   /// `prefix` names the map in the messages (e.g. "rotor_map[2]" inside a vehicle).
-  Validation validate(std::string_view prefix = "rotor_map") const {
-    Validation v(prefix);
+  Validation validate(std::string_view prefix = "rotor_map", int index = -1) const {
+    Validation v = index >= 0 ? Validation(prefix, index) : Validation(prefix);
     v.all_finite("a", a).all_finite("b", b).all_finite("c", c).all_finite("d", d);
     v.positive("voltage_min", static_cast<double>(voltage_min))
         .finite("voltage_max", static_cast<double>(voltage_max));
     if (!v) return v;
     if (!(voltage_min <= voltage_max)) {
-      std::ostringstream os;
-      os << "must be >= voltage_min (got " << voltage_max << " < " << voltage_min << ")";
-      v.require(false, "voltage_max", os.str());
+      v.fail("voltage_max") << "must be >= voltage_min (got " << voltage_max << " < " << voltage_min << ")";
       return v;
     }
     for (const Scalar V : {voltage_min, voltage_max}) {
       for (const Scalar u : {Scalar(0), Scalar(1)}) {
         const Scalar slope = slope_at(thrust_coefficients(V), u);
         if (!(slope > Scalar(0))) {
-          std::ostringstream os;
-          os << "must be strictly increasing in the command on [0, 1] (dthrust/du = " << slope
-             << " at u = " << u << ", V = " << V << ")";
-          v.require(false, "thrust", os.str());
+          v.fail("thrust") << "must be strictly increasing in the command on [0, 1] (dthrust/du = " << slope
+                           << " at u = " << u << ", V = " << V << ")";
           return v;
         }
       }
       if (!(max_thrust(V) > Scalar(0))) {
-        std::ostringstream os;
-        os << "must be > 0 at full command (got " << max_thrust(V) << " N at V = " << V << ")";
-        v.require(false, "thrust", os.str());
+        v.fail("thrust") << "must be > 0 at full command (got " << max_thrust(V) << " N at V = " << V << ")";
         return v;
       }
       if (!(torque(Scalar(1), V) >= Scalar(0))) {
-        std::ostringstream os;
-        os << "must be >= 0 at full command (got " << torque(Scalar(1), V) << " N·m at V = " << V
-           << ")";
-        v.require(false, "torque", os.str());
+        v.fail("torque") << "must be >= 0 at full command (got " << torque(Scalar(1), V) << " N·m at V = " << V
+                         << ")";
         return v;
       }
     }

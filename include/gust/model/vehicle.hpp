@@ -15,15 +15,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <sstream>
-#include <string>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Core>
 
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/model/mass_properties.hpp"
 #include "gust/model/rotor_map.hpp"
+#include "gust/numerics/small_linalg.hpp"
 
 namespace gust {
 
@@ -78,41 +77,20 @@ struct VehicleParams {
 
   Validation validate() const {
     Validation v("vehicle");
-    v.positive("mass", static_cast<double>(mass));
-    v.all_finite("inertia", inertia);
-    if (!v) return v;
-    const Scalar i_scale = inertia.cwiseAbs().maxCoeff();
-    v.require((inertia - inertia.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-9) * i_scale,
-              "inertia", "must be symmetric");
-    if (!v) return v;
-    const Eigen::LLT<Mat3<Scalar>> llt(inertia);
-    v.require(i_scale > Scalar(0) && llt.info() == Eigen::Success, "inertia",
-              "must be positive definite");
-    if (!v) return v;
-    {
-      Eigen::SelfAdjointEigenSolver<Mat3<Scalar>> es;
-      es.computeDirect(inertia, Eigen::EigenvaluesOnly);  // closed form for 3 × 3
-      const Vec3<Scalar> l = es.eigenvalues();             // ascending
-      std::ostringstream os;
-      os << "must satisfy the triangle inequality of a rigid body (principal moments " << l(0)
-         << ", " << l(1) << ", " << l(2) << ")";
-      v.require(l(0) + l(1) >= l(2) * (Scalar(1) - Scalar(1e-6)), "inertia", os.str());
-    }
+    validate_mass_properties(v, mass, inertia);
     v.all_finite("rotor_position_B", rotor_position_B);
     if (!v) return v;
     for (int i = 0; i < NumRotors && v.ok(); ++i) {
       for (int j = i + 1; j < NumRotors && v.ok(); ++j) {
         const double dist =
             static_cast<double>((rotor_position_B.col(i) - rotor_position_B.col(j)).norm());
-        std::ostringstream os;
-        os << "must not coincide with rotor " << j << " (distance " << dist << " m < "
-           << kMinRotorSeparation << " m)";
-        v.require(dist >= kMinRotorSeparation, "rotor_position_B[" + std::to_string(i) + "]",
-                  os.str());
+        if (!(dist >= kMinRotorSeparation))
+          v.fail("rotor_position_B", i) << "must not coincide with rotor " << j << " (distance " << dist
+                                        << " m < " << kMinRotorSeparation << " m)";
       }
     }
     for (int i = 0; i < NumRotors && v.ok(); ++i)
-      v.merge(rotor_map[static_cast<std::size_t>(i)].validate("rotor_map[" + std::to_string(i) + "]"));
+      v.merge(rotor_map[static_cast<std::size_t>(i)].validate("rotor_map", i));
     v.in_range("command_min", static_cast<double>(command_min), 0.0, 1.0)
         .in_range("command_max", static_cast<double>(command_max), 0.0, 1.0)
         .less("command_min", static_cast<double>(command_min), "command_max",
@@ -123,19 +101,15 @@ struct VehicleParams {
     Scalar max_total_thrust = Scalar(0);
     for (int i = 0; i < NumRotors && v.ok(); ++i) {
       const RotorMap<Scalar>& m = rotor_map[static_cast<std::size_t>(i)];
-      std::ostringstream os;
-      os << "must lie in the valid voltage range of rotor_map[" << i << "] ([" << m.voltage_min
-         << ", " << m.voltage_max << "] V)";
-      v.require(m.in_voltage_range(voltage_nominal), "voltage_nominal", os.str());
+      if (!m.in_voltage_range(voltage_nominal))
+        v.fail("voltage_nominal") << "must lie in the valid voltage range of rotor_map[" << i << "] (["
+                                  << m.voltage_min << ", " << m.voltage_max << "] V)";
       max_total_thrust += m.thrust(command_max, voltage_nominal);
     }
     if (!v) return v;
-    {
-      std::ostringstream os;
-      os << "cannot hover: the rotors give at most " << max_total_thrust
-         << " N at the nominal voltage and command_max, the weight is " << weight() << " N";
-      v.require(max_total_thrust > weight(), "rotor_map", os.str());
-    }
+    if (!(max_total_thrust > weight()))
+      v.fail("rotor_map") << "cannot hover: the rotors give at most " << max_total_thrust
+                          << " N at the nominal voltage and command_max, the weight is " << weight() << " N";
     if (!v) return v;
     // Full rank, judged on the row-equilibrated matrix (the rows have different units): its
     // 4 × 4 Gram matrix has a unit diagonal, and the pivots of its LDLT factorization fall to
@@ -146,12 +120,11 @@ struct VehicleParams {
       if (n > Scalar(0)) A.row(r) /= n;
     }
     const Mat<Scalar, 4, 4> gram = A * A.transpose();
-    const Eigen::LDLT<Mat<Scalar, 4, 4>> ldlt(gram);
-    const Vec4<Scalar> sv = ldlt.vectorD().cwiseAbs();
-    std::ostringstream os;
-    os << "must have full rank 4 (LDLT pivots of the row-scaled Gram matrix " << sv.transpose()
-       << "): rotors collinear, all spinning the same way, or no drag torque?";
-    v.require(sv.minCoeff() > Scalar(1e-10) * sv.maxCoeff(), "allocation_matrix", os.str());
+    const Vec4<Scalar> sv = ldlt_pivots(gram);
+    if (!(sv.minCoeff() > Scalar(1e-10) * sv.maxCoeff()))
+      v.fail("allocation_matrix") << "must have full rank 4 (LDLT pivots of the row-scaled Gram matrix " << sv(0)
+                                  << " " << sv(1) << " " << sv(2) << " " << sv(3)
+                                  << "): rotors collinear, all spinning the same way, or no drag torque?";
     return v;
   }
 

@@ -10,7 +10,6 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/estimation/filter_model.hpp"
@@ -36,6 +35,14 @@ class DisturbanceFilterBase {
 
   const Config& config() const noexcept { return cfg_; }
   bool initialized() const noexcept { return filter_.initialized(); }
+  /// False when the tuning was invalid: every call then returns kInvalidConfig.
+  bool configured() const noexcept { return filter_.configured(); }
+  /// Why the tuning is invalid (ok() when it is valid).
+  Validation validation() const {
+    Validation v = cfg_.validate();
+    if (v.ok()) v = filter_.validation();
+    return v;
+  }
   void reset() noexcept {
     filter_.reset();
     gated_.fill(0);
@@ -77,8 +84,16 @@ class DisturbanceFilterBase {
   Filter& filter() noexcept { return filter_; }
 
  protected:
-  DisturbanceFilterBase(const Config& cfg, const Model& model, const typename Filter::Config& fcfg)
-      : cfg_(validated(cfg)), filter_(model, fcfg) {}
+  // An invalid tuning is caught here and the generic filter is left unconfigured, so that
+  // every call reports kInvalidConfig.
+  DisturbanceFilterBase(const Config& cfg, const Model& model, typename Filter::Config fcfg)
+      : cfg_(cfg), filter_(model, cfg.validate().ok() ? fcfg : invalid(fcfg)) {}
+
+  // A filter configuration that fails its own validation (max_dt = 0).
+  static typename Filter::Config invalid(typename Filter::Config fcfg) noexcept {
+    fcfg.max_dt = Scalar(0);
+    return fcfg;
+  }
 
   template <class MeasModel>
   static MeasModel make_group(const Vec3<Scalar>& sigma, Scalar gate) {

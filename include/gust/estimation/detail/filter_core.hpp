@@ -11,9 +11,8 @@
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
-#include "gust/detail/kalman_update.hpp"
+#include "gust/estimation/detail/kalman_update.hpp"
 #include "gust/estimation/filter_model.hpp"
 
 namespace gust {
@@ -36,9 +35,10 @@ class FilterCore {
 
   /// Sets the state and covariance (symmetrised; must be finite and positive definite).
   Status initialize(const State& x0, const Covariance& P0) noexcept {
+    if (!configured_) return Status::kInvalidConfig;
     if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
     Covariance P = P0;
-    symmetrize_in_place(P);
+    symmetrize(P);
     if (!positive_definite(P)) return Status::kNotPositiveDefinite;
     x_ = x0;
     P_[cur_] = P;
@@ -60,6 +60,10 @@ class FilterCore {
   }
 
   bool initialized() const noexcept { return initialized_; }
+  /// False when the configuration was invalid: every call then returns kInvalidConfig.
+  bool configured() const noexcept { return configured_; }
+  /// Why the configuration is invalid (ok() when it is valid).
+  Validation validation() const { return config_.validate(); }
 
   /// Re-initialises the states a selection measurement observes from it (see
   /// selection_reset in kalman_update.hpp): for recovery after a long run of gated updates.
@@ -69,7 +73,7 @@ class FilterCore {
                               MeasurementMask mask = kAllComponents) noexcept {
     using MT = MeasurementTraits<Z, Model>;
     static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     mask = clip_mask<MT::kDim>(mask);
     if constexpr (MT::kHasCheck) {
       const Status s = meas.check(z, mask);
@@ -87,7 +91,7 @@ class FilterCore {
   template <std::size_t K>
   Status reset_coordinates(const std::array<int, K>& idx, const Vec<Scalar, static_cast<int>(K)>& delta,
                            const Vec<Scalar, static_cast<int>(K)>& variance) noexcept {
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     make_full();
     return detail::reset_coordinates(model_, x_, P_[cur_], idx, delta, variance);
   }
@@ -95,7 +99,7 @@ class FilterCore {
   /// Cholesky check of the current covariance (for callers that run several updates per step
   /// and check once); a covariance that is not PD is repaired (kNotPositiveDefinite).
   Status check_covariance() noexcept {
-    if (!initialized_) return Status::kNotInitialized;
+    if (!initialized_) return this->ready();
     if (positive_definite(P_[cur_])) return Status::kOk;
     repair_covariance(P_[cur_], config_.variance_floor, config_.variance_cap);
     lower_only_ = false;
@@ -115,7 +119,16 @@ class FilterCore {
   const UpdateInfo<Scalar>& last_update() const noexcept { return last_; }
 
  protected:
-  FilterCore(const Model& model, const Config& config) : model_(model), config_(validated(config)) { reset(); }
+  FilterCore(const Model& model, const Config& config)
+      : model_(model), config_(config), configured_(config.validate().ok()) {
+    reset();
+  }
+
+  /// kInvalidConfig, kNotInitialized, or kOk when predictions and updates may run.
+  Status ready() const noexcept {
+    if (!configured_) return Status::kInvalidConfig;
+    return initialized_ ? Status::kOk : Status::kNotInitialized;
+  }
 
   void make_full() const noexcept {
     if (lower_only_) {
@@ -142,10 +155,10 @@ class FilterCore {
     // small eigenvalues towards zero; Q added afterwards keeps them at least min(Q). The second
     // pass keeps the cap exact (a diagonal congruence, so it cannot break definiteness; it only
     // acts on coordinates that Q lifted above their cap).
-    apply_cap(Pn, config_.variance_cap);
+    apply_variance_cap(Pn, config_.variance_cap);
     add_process_noise(x_, u, dt, Pn);
-    apply_cap(Pn, config_.variance_cap);
-    if (!Pn.allFinite()) return Status::kNanDetected;  // the current x_, P_ are untouched
+    apply_variance_cap(Pn, config_.variance_cap);
+    if (!lower_finite(Pn)) return Status::kNanDetected;  // the current x_, P_ are untouched
     Status st = Status::kOk;
     const bool healthy = checks_after_predict(config_.pd_check) ? positive_definite(Pn) : diagonal_healthy(Pn);
     if (!healthy) {  // the predicted P is repaired and committed; the status says so
@@ -168,6 +181,7 @@ class FilterCore {
   mutable bool lower_only_ = false;
   int cur_ = 0;
   bool initialized_ = false;
+  bool configured_ = false;
   UpdateInfo<Scalar> last_;
 };
 
