@@ -37,6 +37,7 @@ target_link_libraries(gust_sim PRIVATE gust::gust gust_project_options)
 # The main demo: landings through 3/10/12 m/s gusts, each controller with and without compensation.
 add_executable(gust_demo gust_demo.cpp)
 target_include_directories(gust_demo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(gust_demo PRIVATE GUST_DEMO_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gust_demo_out")
 target_link_libraries(gust_demo PRIVATE gust::gust gust_project_options)
 
 # The paper's weight-drop experiment: EKF/UKF force and torque estimates vs truth (CSV + SVG).

@@ -28,7 +28,13 @@ std::vector<double> parse_list(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // By default the logs go into the build tree (GUST_DEMO_OUT_DIR, set by CMake), never into
+  // the source checkout.
+#ifdef GUST_DEMO_OUT_DIR
+  std::string out_dir = GUST_DEMO_OUT_DIR;
+#else
   std::string out_dir = "gust_demo_out";
+#endif
   std::vector<double> speeds = {3.0, 10.0, 12.0};
   unsigned long long seed = 1;
   for (int i = 1; i < argc; ++i) {

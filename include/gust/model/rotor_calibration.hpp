@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: rotor-map calibration); #errors without them.
 // Least-squares calibration of the voltage-dependent rotor maps of paper §II-B
 // (gust/model/rotor_map.hpp) from thrust-stand samples (u, V, f[, η]), with residual
 // statistics, parameter covariances and an optional steady-state extraction for step logs.

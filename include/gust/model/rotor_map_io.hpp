@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: rotor-map files); #errors without them.
 // Text serialization of a RotorMap (gust/model/rotor_map.hpp), written by the
 // gust_fit_rotor_map example and read back by flight code and tests, plus a C++ initializer
 // to paste into code. Offline code: strings and exceptions are fine.
@@ -25,6 +26,7 @@
 #include <utility>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/model/rotor_map.hpp"
 
 namespace gust {

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: thrust-stand CSV import); #errors without them.
 // Reads thrust-stand CSV logs into rotor samples for the calibration
 // (gust/model/rotor_calibration.hpp), exactly as the stands export them:
 //  - RCbenchmark / Tyto Robotics: UTF-8 (optionally with BOM), ',' or ';' or tab delimited,

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Aerodynamic force and torque on the airframe from the air velocity relative to the vehicle:
 // quadratic airframe drag ½ ρ C_dA_i |v_r| v_r,i per body axis (Hoerner, "Fluid-Dynamic Drag",
 // 1965) acting at a centre of pressure offset from the CoM, plus rotor drag linear in the relative

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Low-level attitude controller of the simulated autopilot, in the spirit of PX4's multicopter
 // attitude and rate controllers (mc_att_control / mc_rate_control, after Brescianini, Hehn &
 // D'Andrea 2013): the quaternion attitude error, with the tilt corrected before the yaw (reduced

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // LiPo battery for the simulator: open-circuit voltage as a function of state of charge, an
 // ohmic internal resistance and one RC polarisation branch (the Thevenin equivalent circuit of
 // Chen & Rincón-Mora 2006, "Accurate electrical battery model capable of predicting runtime and

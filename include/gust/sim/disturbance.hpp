@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // The simulator's disturbance interface and the elementary disturbances: each module returns a
 // force (world frame, at the centre of mass) and a torque (body frame, about the centre of mass)
 // on the airframe. Modules are evaluated at every RK4 stage with the stage state (so velocity-

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // gust's disturbance filters (DisturbanceEkf / DisturbanceUkf, paper §III) as the scenario
 // runner's EstimatorAdapter: the simulator's state-estimator output (mocap or GPS grade), its
 // ESC commands and the measured battery voltage go through the autopilot front end
@@ -19,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/estimation/disturbance_ekf.hpp"
 #include "gust/estimation/disturbance_estimator.hpp"

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Ground effect over horizontal surfaces with edges (a table top, the floor), per rotor, from
 // Cheeseman & Bennett 1955 ("The effect of the ground on a helicopter rotor in forward flight",
 // ARC R&M 3021): T_IGE / T_OGE = 1 / (1 − (R / 4z)²) for a rotor of radius R at height z above
@@ -14,6 +15,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/sim/disturbance.hpp"
 
 namespace gust::sim {

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Figures of merit computed from a scenario trace, shared by the tests, the examples and the
 // benchmarks so every number in the docs is computed one way: tracking errors (maximum
 // horizontal deviation from the reference as in the paper's Table I, vertical error as in its
@@ -11,6 +12,7 @@
 #include <limits>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/sim/scenario.hpp"
 
 namespace gust::sim {

@@ -1,9 +1,12 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Deterministic, platform-independent random numbers for the simulator: xoshiro256** (Blackman
 // & Vigna 2018) seeded through splitmix64, with uniform and Box–Muller normal variates written
 // out here. std::normal_distribution is implementation-defined, so it would make "same seed,
 // byte-identical CSV" hold only per standard library; this generator gives the same stream on
 // every compiler and architecture (x86-64, ARM).
 #pragma once
+
+#include "gust/core/exceptions.hpp"
 
 #include <cmath>
 #include <cstdint>

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // The scenario runner: advances the truth at its rate and calls the state-estimator output model,
 // any disturbance estimator, the reference (guidance or a step), any position controller and the
 // attitude controller at their own rates, through small interfaces. Fully deterministic for a
@@ -15,6 +16,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/control/controller.hpp"
 #include "gust/control/guidance.hpp"
 #include "gust/core/status.hpp"

@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // The paper's experiments as ready-made scenario definitions (Hentzen et al., §V):
 //   (a) weight_drop   — hover, then a 0.1 kg payload on one foot is cut (§V-C, Fig. 6–8);
 //   (b) ground_effect — 0.3 m/s along x, 8 cm above a table, across both edges, then hover at
@@ -15,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "gust/core/exceptions.hpp"
 #include "gust/sim/aerodynamics.hpp"
 #include "gust/sim/ground_effect.hpp"
 #include "gust/sim/scenario.hpp"

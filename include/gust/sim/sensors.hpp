@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Models of the onboard state estimator's output — what gust's disturbance filters receive as
 // z = [p v attitude ω] (paper §III-A): "mocap" (indoor motion capture fused by the autopilot),
 // "gps" (outdoor GPS + IMU, attitude from IMU only) and "perfect". Each has its own rate and

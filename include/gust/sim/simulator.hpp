@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // The truth side of gust's simulator: a quaternion rigid body integrated with RK4 at ≥ 1 kHz,
 // N rotors each a first-order lag on thrust with saturation, whose thrust and drag torque come
 // from the vehicle's rotor maps at the present battery voltage (paper §II-B), a battery that

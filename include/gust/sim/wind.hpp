@@ -1,3 +1,4 @@
+// Needs C++ exceptions (offline code: simulator); #errors without them.
 // Wind for the simulator: the jet of a high-powered fan (the paper's gust experiments, §V-E:
 // 3, 10 and 12 m/s measured at the jet centre) with a finite circular cross-section whose speed
 // decays across a shear layer at the jet edge, plus seeded turbulence. The profile is the
