@@ -26,12 +26,11 @@ if(GUST_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# ccache speeds up the CI rebuilds of Eigen-heavy translation units when present.
-if(GUST_IS_TOP_LEVEL AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  find_program(GUST_CCACHE ccache)
-  if(GUST_CCACHE)
-    set(CMAKE_CXX_COMPILER_LAUNCHER "${GUST_CCACHE}")
-  endif()
+# ccache only on request: a clean CI clone never hits, and a developer opts in.
+option(GUST_USE_CCACHE "Compile gust's own targets through ccache" OFF)
+if(GUST_IS_TOP_LEVEL AND GUST_USE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(GUST_CCACHE ccache REQUIRED)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${GUST_CCACHE}")
 endif()
 
 if(NOT TARGET Eigen3::Eigen)

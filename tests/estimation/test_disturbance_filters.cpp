@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "helpers/config_check.hpp"
+#include "helpers/dense.hpp"
 
 #include <cmath>
 #include <limits>
@@ -94,7 +95,7 @@ TEST_CASE("block-sparse F P Fáµ€ equals the dense product", "[estimation][ekf][s
     const double dt = rng.uniform(0.001, 0.1);
     Mat18 F;
     model.transition_jacobian(x, u, dt, F);
-    const Mat18 dense = F * P * F.transpose();
+    const Mat18 dense = gust_test::congruence<18, 18>(F, P);
     Mat18 blocks;
     model.predict_covariance(x, u, dt, P, blocks);
     gust::mirror_lower(blocks);  // the hook fills the lower triangle
@@ -149,7 +150,7 @@ TEST_CASE("UKF model: the declared linear coordinates enter affinely with B C Bá
     const Eigen::Matrix<double, 12, 12> C = rng.spd<12>(0.01, 1.0);
     Mat18 out;
     model.propagate_linear_covariance(C, u, dt, out);
-    REQUIRE(rel_error(out, Mat18(B * C * B.transpose())) < 1e-12);
+    REQUIRE(rel_error(out, gust_test::congruence<18, 12>(B, C)) < 1e-12);
   }
 }
 
@@ -410,8 +411,8 @@ TEST_CASE("WrenchEstimate carries the disturbance blocks of the covariance", "[e
   for (const auto& w : {ekf.wrench_estimate(), ukf.wrench_estimate()}) {
     CHECK(w.valid);
     CHECK(w.force_cov == w.force_cov.transpose());
-    CHECK(w.force_cov.llt().info() == Eigen::Success);
-    CHECK(w.torque_cov.llt().info() == Eigen::Success);
+    CHECK(gust::positive_definite(w.force_cov));
+    CHECK(gust::positive_definite(w.torque_cov));
   }
   CHECK(ekf.wrench_estimate().force_W == ekf.state().segment<3>(12));
   CHECK(ekf.wrench_estimate().force_cov == ekf.covariance().block<3, 3>(12, 12));
