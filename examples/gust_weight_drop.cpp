@@ -7,7 +7,7 @@
 // gust_bench_estimation.
 //
 //   gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]
-//                    [--sigma-force S] [--sigma-torque S] [--seed N]
+//                    [--force-accel-density A] [--torque-accel-density A] [--seed N]
 //                    [--out run.csv] [--plot run.svg] [--inputs inputs.csv]
 #include <cstdio>
 #include <cstdlib>
@@ -35,14 +35,14 @@ std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_filter(const std::string& n
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]\n"
-               "                        [--sigma-force S] [--sigma-torque S] [--seed N]\n"
+               "                        [--force-accel-density A] [--torque-accel-density A] [--seed N]\n"
                "                        [--out FILE.csv] [--plot FILE.svg] [--inputs FILE.csv]\n");
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string filter = "ekf", sensor = "mocap", out = "weight_drop.csv", plot = "weight_drop.svg", inputs;
-  double rate = 100.0, sigma_force = NAN, sigma_torque = NAN;
+  double rate = 100.0, force_density = NAN, torque_density = NAN;
   bool feedforward = false;
   unsigned long long seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -57,8 +57,8 @@ int main(int argc, char** argv) {
     if (a == "--filter") filter = value();
     else if (a == "--sensor") sensor = value();
     else if (a == "--rate") rate = std::atof(value().c_str());
-    else if (a == "--sigma-force") sigma_force = std::atof(value().c_str());
-    else if (a == "--sigma-torque") sigma_torque = std::atof(value().c_str());
+    else if (a == "--force-accel-density") force_density = std::atof(value().c_str());
+    else if (a == "--torque-accel-density") torque_density = std::atof(value().c_str());
     else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--out") out = value();
     else if (a == "--plot") plot = value();
@@ -80,8 +80,8 @@ int main(int argc, char** argv) {
     auto scenario = gust::sim::weight_drop_scenario(sp, t_cut, 16.0);
     scenario.estimator_rate_hz = rate;
     auto tuning = gust_examples::estimator_tuning(sp);
-    if (std::isfinite(sigma_force)) tuning.sigma_force = sigma_force;
-    if (std::isfinite(sigma_torque)) tuning.sigma_torque = sigma_torque;
+    if (std::isfinite(force_density)) tuning.force_accel_density = force_density;
+    if (std::isfinite(torque_density)) tuning.torque_accel_density = torque_density;
     std::ofstream inputs_csv;
     if (!inputs.empty()) {
       inputs_csv.open(inputs);
@@ -100,8 +100,8 @@ int main(int argc, char** argv) {
     std::printf("weight drop (0.1 kg cut at t = %.0f s), %s at %.0f Hz, %s-grade state, PID%s, seed %llu\n", t_cut,
                 filter.c_str(), rate, sensor.c_str(), feedforward ? " + compensation" : " (estimate not fed back)",
                 seed);
-    std::printf("  tuning: sigma_force %.3g N/sqrt(s), sigma_torque %.3g N m/sqrt(s)\n", tuning.sigma_force,
-                tuning.sigma_torque);
+    std::printf("  tuning: force random walk %.3g m/s^2/sqrt(s), torque random walk %.3g rad/s^2/sqrt(s)\n",
+                tuning.force_accel_density, tuning.torque_accel_density);
     std::printf("  force  t90 [s]  x %.2f  y %.2f  z %.2f   (paper: 1.1 s)\n", f.force_t90(0), f.force_t90(1),
                 f.force_t90(2));
     std::printf("  torque t90 [s]  x %.2f  y %.2f  z %.2f   (paper: 1.0 s)\n", f.torque_t90(0), f.torque_t90(1),

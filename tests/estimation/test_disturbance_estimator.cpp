@@ -118,7 +118,9 @@ void closed_loop() {
     if (k > 700 && k < 1190) {
       REQUIRE(est.estimate().valid);
       CHECK((est.estimate().force_W - sim.f_ext_W).norm() < 0.2);
-      CHECK((est.estimate().torque_B - sim.eta_ext_B).norm() < 0.01);
+      // The default tuning follows a torque step within 0.3 s (issue 11); this bound is about
+      // three times its steady-state RMS error here.
+      CHECK((est.estimate().torque_B - sim.eta_ext_B).norm() < 0.015);
     }
   }
   CHECK(saw_converging);
@@ -126,7 +128,7 @@ void closed_loop() {
   CHECK(saw_reinit);
   CHECK(est.health() == gust::EstimatorHealth::kHealthy);
   CHECK((est.estimate().force_W - sim.f_ext_W).norm() < 0.15);
-  CHECK((est.estimate().torque_B - sim.eta_ext_B).norm() < 0.01);
+  CHECK((est.estimate().torque_B - sim.eta_ext_B).norm() < 0.015);
   CHECK(est.estimate().force_cov.trace() < 3 * 0.5 * 0.5);
 }
 
@@ -142,8 +144,10 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.fault_after = 10;
   // No gates here: a rare gated outlier would be a (correctly reported) non-ok step.
+  gust::DisturbanceFilterConfig<double> fc = gust::filter_config_for(vehicle());
+  fc.gate_pos = fc.gate_vel = fc.gate_att = fc.gate_rate = 0;
   gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(
-      gust::DisturbanceEkf<double>(gust::filter_config_for(vehicle())), gust::Mixer<double, 4>(vehicle()), ec);
+      gust::DisturbanceEkf<double>(fc), gust::Mixer<double, 4>(vehicle()), ec);
   gust_test::HoverSim sim = make_sim(23);
   const gust::Mixer<double, 4>& mixer = est.mixer();
   // PWM pulse widths, as an autopilot's actuator outputs.
@@ -199,8 +203,8 @@ TEST_CASE("front end configuration is validated", "[estimation][frontend][config
   ec.fault_after = 0;
   CHECK(ec.validate().message().find("fault_after") != std::string::npos);
   ec = {};
-  ec.min_voltage_ratio = 2.0;
-  CHECK(ec.validate().message().find("min_voltage_ratio") != std::string::npos);
+  ec.voltage_margin = 2.0;
+  CHECK(ec.validate().message().find("voltage_margin") != std::string::npos);
 }
 
 TEST_CASE("front end input is the mixer's forward map of the ESC commands", "[estimation][frontend]") {

@@ -25,7 +25,7 @@ using gust_test::rel_error;
 namespace {
 
 // The disturbance UKF with the full 2N + 1-point transform instead of the exact shortcut.
-using FullUkf = gust::DisturbanceUkf<double, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
+using FullUkf = gust::DisturbanceUkf<double, false, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
 
 using Vec18 = Eigen::Matrix<double, 18, 1>;
 using Mat18 = Eigen::Matrix<double, 18, 18>;
@@ -38,6 +38,18 @@ gust::DisturbanceFilterConfig<double> config() {
   c.body.inertia << 0.007, 0.0001, -0.0002, 0.0001, 0.0075, 0.0003, -0.0002, 0.0003, 0.012;
   return c;
 }
+
+// A consistent filter's 99.9 % gates reject about one update in a thousand per group: a step
+// is accepted when it is kOk or kGated, and the gated share is checked afterwards.
+struct GateCount {
+  int steps = 0, gated = 0;
+  bool accept(gust::Status s) {
+    ++steps;
+    if (s == gust::Status::kGated) ++gated;
+    return s == gust::Status::kOk || s == gust::Status::kGated;
+  }
+  double share() const { return steps > 0 ? double(gated) / steps : 0.0; }
+};
 
 Vec18 random_state(gust_test::Rng& rng) {
   Vec18 x;
@@ -207,17 +219,19 @@ TEST_CASE("partial measurements: masks per component and per group", "[estimatio
   REQUIRE(ukf.initialize(z) == gust::Status::kOk);
   const double dt = 0.01;
   // Position + attitude only (no velocity, no rates), yaw missing every other step (EKF).
+  GateCount gates;
   for (int k = 0; k < 1500; ++k) {
     const Input u = sim.input();
     sim.step(dt);
     z = sim.measure();
     z.mask = gust::dist_meas::kPositionBits | gust::dist_meas::kAttitudeBits;
-    REQUIRE(ukf.step(u, dt, z) == gust::Status::kOk);
+    REQUIRE(gates.accept(ukf.step(u, dt, z)));
     if (k % 2 == 1) z.mask &= ~(1u << 8);  // yaw absent
-    REQUIRE(ekf.step(u, dt, z) == gust::Status::kOk);
+    REQUIRE(gates.accept(ekf.step(u, dt, z)));
     CHECK(ekf.group_info(gust::dist_meas::kVelocity).dof == 0);
     CHECK(ekf.group_info(gust::dist_meas::kAttitude).dof == (k % 2 == 1 ? 2 : 3));
   }
+  CHECK(gates.share() < 0.01);
   // Force is observable from positions alone (p̈ = f/m + ...): both converge.
   CHECK((ekf.force() - sim.f_ext_W).norm() < 0.1);
   CHECK((ukf.force() - sim.f_ext_W).norm() < 0.1);
@@ -270,8 +284,8 @@ TEST_CASE("disturbance filters reject bad input with the state untouched", "[est
   CHECK(ekf.group_info(gust::dist_meas::kRate).status == gust::Status::kOk);
   // Config validation names the field.
   auto bad = config();
-  bad.sigma_force = -1;
-  gust_test::check_unconfigured(gust::DisturbanceEkf<double>(bad), "sigma_force");
+  bad.force_accel_density = -1;
+  gust_test::check_unconfigured(gust::DisturbanceEkf<double>(bad), "force_accel_density");
   {
     gust::DisturbanceEkf<double> unconfigured(bad);
     const auto z0 = gust::VehicleMeasurement<double>::from_euler(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
@@ -293,6 +307,10 @@ TEST_CASE("EKF and UKF agree on an open-loop scenario", "[estimation][ekf][ukf]"
   // Open loop: constant thrust slightly above hover and small constant torques, a force and
   // torque that change half-way; both filters with the same noise settings and measurements.
   auto cfg = config();
+  // The open-loop vehicle ends near 90° of roll at 15 m/s, where the one-step (Euler) transition
+  // lags the truth by several position σ: the position gate would rightly fire and re-initialise
+  // both filters, which is not what this test compares.
+  cfg.gate_pos = 0;
   gust_test::HoverSim sim(7);
   sim.body = gust::RigidBody<double>(cfg.body);
   gust::DisturbanceEkf<double> ekf(cfg);
@@ -303,6 +321,7 @@ TEST_CASE("EKF and UKF agree on an open-loop scenario", "[estimation][ekf][ukf]"
   const double dt = 0.01;
   double sq_f = 0, sq_t = 0, sq_truth_f = 0;
   int n = 0;
+  GateCount gates;
   for (int k = 0; k < 600; ++k) {
     sim.thrust = 0.7 * 9.81 * 1.02;
     sim.eta_prop = Eigen::Vector3d(0.002, -0.001, 0.0005);
@@ -312,8 +331,10 @@ TEST_CASE("EKF and UKF agree on an open-loop scenario", "[estimation][ekf][ukf]"
     gust::Wrench<double> w{sim.thrust, sim.eta_prop, sim.f_ext_W, sim.eta_ext_B};
     for (int i = 0; i < 10; ++i) sim.x = sim.body.step_rk4(sim.x, w, dt / 10);
     z = sim.measure();
-    REQUIRE(ekf.step(u, dt, z) == gust::Status::kOk);
-    REQUIRE(ukf.step(u, dt, z) == gust::Status::kOk);
+    const gust::Status se = ekf.step(u, dt, z), su = ukf.step(u, dt, z);
+    INFO("step " << k << ": EKF " << gust::to_string(se) << ", UKF " << gust::to_string(su));
+    REQUIRE(gates.accept(se));
+    REQUIRE(gates.accept(su));
     if (k >= 50) {
       sq_f += (ekf.force() - ukf.force()).squaredNorm();
       sq_t += (ekf.torque() - ukf.torque()).squaredNorm();
@@ -321,13 +342,14 @@ TEST_CASE("EKF and UKF agree on an open-loop scenario", "[estimation][ekf][ukf]"
       ++n;
     }
   }
+  CHECK(gates.share() < 0.01);
   const double rms_f = std::sqrt(sq_f / n), rms_t = std::sqrt(sq_t / n);
   INFO("RMS EKF-UKF force " << rms_f << " N, torque " << rms_t << " N m; EKF-truth force "
                              << std::sqrt(sq_truth_f / n) << " N");
   CHECK(rms_f < 0.01);
   CHECK(rms_t < 5e-4);
   // The agreement is not trivial: both track a force that changes by 0.7 N.
-  CHECK(std::sqrt(sq_truth_f / n) < 0.15);
+  CHECK(std::sqrt(sq_truth_f / n) < 0.2);
 }
 
 namespace {
@@ -350,6 +372,7 @@ StepResult step_response(unsigned seed) {
   StepResult r;
   double ef = 0, et = 0;
   int n = 0;
+  GateCount gates;
   for (int k = 0; k < 1000; ++k) {
     const double t = k * dt;
     if (t >= 2.0) {
@@ -358,7 +381,7 @@ StepResult step_response(unsigned seed) {
     }
     const Input u = sim.input();
     sim.step(dt);
-    REQUIRE(f.step(u, dt, sim.measure()) == gust::Status::kOk);
+    REQUIRE(gates.accept(f.step(u, dt, sim.measure())));
     const double ts = t + dt - 2.0;
     if (ts > 0 && r.t90_force < 0 && f.force()(2) >= 0.9 * F(2)) r.t90_force = ts;
     if (ts > 0 && r.t90_torque < 0 && f.torque()(0) >= 0.9 * T(0)) r.t90_torque = ts;
@@ -368,6 +391,7 @@ StepResult step_response(unsigned seed) {
       ++n;
     }
   }
+  CHECK(gates.share() < 0.01);
   r.sigma_force = std::sqrt(ef / n);
   r.sigma_torque = std::sqrt(et / n);
   return r;
@@ -434,7 +458,7 @@ TEST_CASE("initialisation from a partial measurement", "[estimation]") {
   CHECK(ekf.covariance()(3, 3) == Approx(cfg.init_sigma_unmeasured * cfg.init_sigma_unmeasured));
   CHECK(ekf.covariance()(0, 0) == Approx(cfg.meas_sigma_pos(0) * cfg.meas_sigma_pos(0)));
   CHECK(ekf.state()(8) == Approx(0.3));
-  CHECK(ekf.covariance()(12, 12) == Approx(cfg.init_sigma_force * cfg.init_sigma_force));
+  CHECK(ekf.covariance()(12, 12) == Approx(std::pow(cfg.init_force_weight * cfg.weight(), 2)));
   z.p_W(0) = std::numeric_limits<double>::infinity();
   CHECK(ekf.initialize(z) == gust::Status::kNanInput);
 }

@@ -11,11 +11,13 @@
 template class gust::Ekf<gust::DisturbanceEkfModel<float>>;
 template class gust::Ukf<gust::DisturbanceUkfModel<float>>;
 template class gust::DisturbanceEkf<float>;
+template class gust::DisturbanceEkf<float, true>;
 template class gust::DisturbanceUkf<float>;
-template class gust::detail::DisturbanceFilterBase<gust::Ekf<gust::DisturbanceEkfModel<float>>, 9, 12, 15>;
-template class gust::detail::DisturbanceFilterBase<gust::Ukf<gust::DisturbanceUkfModel<float>>, 10, 13, 16>;
+template class gust::DisturbanceUkf<float, true>;
 template struct gust::DisturbanceEkfModel<float>;
 template struct gust::DisturbanceUkfModel<float>;
+template struct gust::DisturbanceEkfModel<float, true>;
+template struct gust::DisturbanceUkfModel<float, true>;
 template struct gust::DisturbanceFilterConfig<float>;
 template struct gust::VehicleMeasurement<float>;
 template struct gust::UkfConfig<float, 18>;

@@ -15,7 +15,7 @@
 namespace {
 
 // The disturbance UKF with the full 2N + 1-point transform instead of the exact shortcut.
-using FullUkf = gust::DisturbanceUkf<double, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
+using FullUkf = gust::DisturbanceUkf<double, false, gust::FullUnscentedTransform<gust::DisturbanceUkfModel<double>>>;
 
 // A small model exercising the generic paths the disturbance filters do not use: full Q,
 // numerical transition Jacobian, dense measurement with numerical H, unscented update.

@@ -125,7 +125,7 @@ void torture(long steps, unsigned seed, const char* name) {
     }
     gust::Status expected_input = gust::Status::kOk;
     if (!u.allFinite()) expected_input = gust::Status::kNanInput;
-    else if (!(std::abs(u(0)) <= cfg.max_thrust) || !(u.tail<3>().cwiseAbs().maxCoeff() <= cfg.max_torque))
+    else if (!(std::abs(u(0)) <= cfg.force_limit()) || !(u.tail<3>().cwiseAbs().array() <= cfg.torque_limit().array()).all())
       expected_input = gust::Status::kInvalidArgument;
     // --- truth ---------------------------------------------------------------------------
     sim.step(dt_bad || dt < 1e-6 ? 0.01 : dt);
@@ -223,8 +223,10 @@ void torture(long steps, unsigned seed, const char* name) {
   CHECK(tally.bad_predicts > steps / 20);  // the hostile inputs really were exercised
   CHECK(tally.bad_groups > steps / 20);
   CHECK(tally.update[gust::Status::kGated] > 0);
-  CHECK(ef < 0.15);
-  CHECK(et < 0.01);
+  // The default tuning follows a torque step within 0.3 s (issue 11), which costs steady-state
+  // noise: the bounds are about twice the RMS error of an undisturbed run.
+  CHECK(ef < 0.2);
+  CHECK(et < 0.015);
 }
 
 }  // namespace

@@ -1,15 +1,24 @@
 // The front end an autopilot calls (paper §III, the "recursive filtering" architecture of
-// Fig. 3): the ESC commands (normalised, or PWM pulse widths) and the measured battery voltage
-// go through gust's rotor maps and mixer (gust/model/mixer.hpp, paper §II-B) to the filter
-// input u = [T̂ η̂_prop]; the onboard state estimator's output (p, v, attitude, ω) with its
-// timestamp steps the disturbance filter (DisturbanceEkf or DisturbanceUkf) at whatever rate
-// the data arrive; out come f̂_ext, η̂_ext with their covariance as a WrenchEstimate, and a
-// health status.
+// Fig. 3): the vehicle's input and the onboard state estimator's output (p, v, attitude, ω)
+// with its timestamp step the disturbance filter (DisturbanceEkf or DisturbanceUkf) at whatever
+// rate the data arrive; out come f̂_ext, η̂_ext with their covariance as a WrenchEstimate, and a
+// health state with the reasons behind it. The input can be what the autopilot has:
+//   (a) ESC commands (normalised or PWM) + battery voltage, through gust's rotor maps and mixer
+//       (gust/model/mixer.hpp, paper §II-B);
+//   (b) the collective thrust [N] and body torque [N·m] (e.g. PX4's thrust/torque setpoints
+//       scaled by the vehicle's own numbers);
+//   (c) a normalised thrust with the hover-thrust estimate (PX4's hover_thrust_estimate): T =
+//       m g · u / u_hover.
+// In (b) and (c) the propeller torque may be unknown: the filter then predicts the rates with
+// no propeller torque and a large rate process noise, so the rate measurements carry the
+// attitude dynamics, η̂_ext absorbs the propeller torque, and f̂_ext does not suffer.
 //
-// Timing: step(t, commands, voltage, z) predicts from the previous call's time to t with the
-// previous call's input held (the commands sent at a call act until the next one), sub-stepping
-// long intervals, then fuses z, then takes (commands, voltage) as the input of the next
-// interval. Hot path: no heap allocation, no exceptions; every call returns a gust::Status.
+// Timing: a step at t predicts from the previous step's time with the previous step's input
+// held (the input sent at a call acts until the next one), sub-stepping long intervals, then
+// fuses z, then takes the new input for the next interval. Times are double seconds whatever
+// the filter's Scalar (a float keeps 10 ms only up to ≈ 36 h of uptime), kept relative to the
+// time of the last (re-)initialisation. Hot path: no heap allocation, no exceptions; every call
+// returns a gust::Status.
 #pragma once
 
 #include <cmath>
@@ -19,66 +28,72 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
-#include "gust/estimation/disturbance_model.hpp"
+#include "gust/estimation/disturbance_config.hpp"
+#include "gust/estimation/disturbance_layout.hpp"
+#include "gust/estimation/estimator_health.hpp"
 #include "gust/model/mixer.hpp"
 #include "gust/model/vehicle.hpp"
 #include "gust/model/wrench_estimate.hpp"
 
 namespace gust {
 
-enum class EstimatorHealth : std::uint8_t {
-  kUninitialized,  ///< no estimate yet (or after reset())
-  kConverging,     ///< running; the disturbance covariance is still above the validity bounds
-  kHealthy,        ///< estimate valid, last step nominal
-  kDegraded,       ///< estimate valid, but the last step had a problem (held input, rejected data)
-  kFault,          ///< too many consecutive failed steps: the estimate must not be used
-};
-
-constexpr const char* to_string(EstimatorHealth h) noexcept {
-  switch (h) {
-    case EstimatorHealth::kUninitialized: return "uninitialized";
-    case EstimatorHealth::kConverging: return "converging";
-    case EstimatorHealth::kHealthy: return "healthy";
-    case EstimatorHealth::kDegraded: return "degraded";
-    case EstimatorHealth::kFault: return "fault";
-  }
-  return "unknown";
-}
-
 template <typename Scalar = double>
 struct DisturbanceEstimatorConfig {
   /// Prediction intervals longer than this are split into sub-steps (≤ the filter's max_dt):
   /// forward Euler on the attitude dynamics loses accuracy beyond a few tens of ms.
   Scalar max_step = Scalar(0.02);
+  /// At most this many sub-steps per call; a longer interval is a measurement gap.
+  int max_substeps = 50;
   /// A measurement gap longer than this re-initialises the filter from the measurement: the
   /// disturbance may have changed arbitrarily during an outage.
   Scalar max_gap = Scalar(0.5);
-  /// An invalid input (NaN commands or a voltage outside the accepted band) is replaced by the
+  /// After this many consecutive samples older than the last one, the clock is taken to have
+  /// jumped back (or the previous sample's time was wrong): the filter re-initialises there.
+  int clock_recovery_count = 10;
+  /// An invalid input (NaN commands, a voltage outside the accepted band) is replaced by the
   /// last valid one for at most this long [s]; after that the prediction is skipped.
   Scalar input_hold = Scalar(0.1);
-  /// Accepted battery voltages, as fractions of the vehicle's nominal voltage: a reading outside
-  /// is a sensor fault (a 3S pack spans ≈ 0.8–1.15 of its 11.1 V nominal).
-  Scalar min_voltage_ratio = Scalar(0.5);
-  Scalar max_voltage_ratio = Scalar(1.5);
-  /// The estimate is reported valid only when every σ of f̂ / η̂ is below these.
-  Scalar valid_force_sigma = Scalar(0.5);    ///< [N]
-  Scalar valid_torque_sigma = Scalar(0.05);  ///< [N·m]
+  /// Accepted battery voltages: the rotor maps' calibrated range widened by this fraction on
+  /// each side. Inside the margin the maps are held at their nearest calibrated voltage and the
+  /// health says so (degraded); outside it the reading is a fault: the input is rejected (held).
+  Scalar voltage_margin = Scalar(0.05);
+  /// The estimate is reported valid only when every σ of f̂ is below this fraction of the
+  /// weight and every σ of η̂_i below J_ii times valid_torque_accel.
+  Scalar valid_force_weight = Scalar(0.05);
+  Scalar valid_torque_accel = Scalar(2.0);  ///< [rad/s²]
+  /// Rate process noise used while the propeller torque is unknown [rad/s²/√s].
+  Scalar unknown_torque_rate_noise = Scalar(30);
+  /// A measurement group whose NIS per degree of freedom averages above this is flagged as
+  /// inconsistent with the model (e.g. a position drifting away from the integrated velocity).
+  Scalar inconsistency_nis = Scalar(4);
   /// Consecutive steps with a failed prediction or a failed update after which kFault.
   int fault_after = 50;
 
   Validation validate() const {
     Validation v("disturbance_estimator");
-    v.positive("max_step", static_cast<double>(max_step));
-    v.positive("max_gap", static_cast<double>(max_gap));
-    v.non_negative("input_hold", static_cast<double>(input_hold));
-    v.positive("min_voltage_ratio", static_cast<double>(min_voltage_ratio));
-    v.less("min_voltage_ratio", static_cast<double>(min_voltage_ratio), "max_voltage_ratio",
-           static_cast<double>(max_voltage_ratio));
-    v.positive("valid_force_sigma", static_cast<double>(valid_force_sigma));
-    v.positive("valid_torque_sigma", static_cast<double>(valid_torque_sigma));
-    v.require(fault_after >= 1, "fault_after", "must be >= 1");
+    v.in_range("max_step", static_cast<double>(max_step), 1e-4, 1.0);
+    v.require(max_substeps >= 1 && max_substeps <= 10000, "max_substeps", "must be in [1, 10000]");
+    v.in_range("max_gap", static_cast<double>(max_gap), 1e-3, 1e3);
+    v.require(clock_recovery_count >= 1 && clock_recovery_count <= 100000, "clock_recovery_count",
+              "must be in [1, 100000]");
+    v.in_range("input_hold", static_cast<double>(input_hold), 0.0, 10.0);
+    v.in_range("voltage_margin", static_cast<double>(voltage_margin), 0.0, 0.5);
+    v.in_range("valid_force_weight", static_cast<double>(valid_force_weight), 1e-6, 10.0);
+    v.in_range("valid_torque_accel", static_cast<double>(valid_torque_accel), 1e-6, 1e4);
+    v.in_range("unknown_torque_rate_noise", static_cast<double>(unknown_torque_rate_noise), 1e-3, 1e4);
+    v.in_range("inconsistency_nis", static_cast<double>(inconsistency_nis), 1.0, 1e6);
+    v.require(fault_after >= 1 && fault_after <= 1000000, "fault_after", "must be in [1, 1e6]");
     return v;
   }
+};
+
+/// The vehicle's wrench as the autopilot knows it: collective thrust along +z_B [N] and the
+/// propeller torque [N·m], which may be unknown.
+template <typename Scalar = double>
+struct WrenchInput {
+  Scalar thrust = Scalar(0);
+  Vec3<Scalar> torque_B = Vec3<Scalar>::Zero();
+  bool torque_known = true;
 };
 
 /// The filter tuning `base` with the vehicle's mass and inertia (the rest unchanged).
@@ -90,7 +105,7 @@ DisturbanceFilterConfig<Scalar> filter_config_for(const VehicleParams<Scalar, N>
   return base;
 }
 
-/// Filter: DisturbanceEkf<Scalar> or DisturbanceUkf<Scalar>; N: number of rotors.
+/// Filter: DisturbanceEkf<Scalar[, GyroBias]> or DisturbanceUkf<…>; N: number of rotors.
 template <class Filter, int N = 4>
 class DisturbanceEstimator {
  public:
@@ -103,10 +118,10 @@ class DisturbanceEstimator {
   using Config = DisturbanceEstimatorConfig<Scalar>;
   using FilterConfig = DisturbanceFilterConfig<Scalar>;
 
-  /// The filter built from `tuning` with the vehicle's mass and inertia, the mixer from the
-  /// vehicle's geometry and rotor maps. Never throws: with an invalid vehicle, tuning or
-  /// config the estimator is not configured(), step() returns kInvalidConfig, and
-  /// validation() names the bad field.
+  /// The filter built from `tuning` (e.g. a preset of gust/estimation/tuning.hpp) with the
+  /// vehicle's mass and inertia, the mixer from the vehicle's geometry and rotor maps. Never
+  /// throws: with an invalid vehicle, tuning or config the estimator is not configured(), every
+  /// step returns kInvalidConfig, and validation() names the bad field.
   explicit DisturbanceEstimator(const Vehicle& vehicle, const FilterConfig& tuning = FilterConfig(),
                                 const Config& config = Config())
       : DisturbanceEstimator(Filter(filter_config_for(vehicle, tuning)), MixerType(vehicle), config) {}
@@ -114,33 +129,68 @@ class DisturbanceEstimator {
   DisturbanceEstimator(Filter filter, MixerType mixer, const Config& config = Config())
       : filter_(std::move(filter)), mixer_(std::move(mixer)), cfg_(config) {
     configured_ = validation().ok();
-    v_min_ = cfg_.min_voltage_ratio * mixer_.params().voltage_nominal;
-    v_max_ = cfg_.max_voltage_ratio * mixer_.params().voltage_nominal;
+    v_cal_min_ = std::numeric_limits<Scalar>::infinity();
+    v_cal_max_ = -std::numeric_limits<Scalar>::infinity();
+    for (const auto& m : mixer_.params().rotor_map) {
+      v_cal_min_ = std::min(v_cal_min_, m.voltage_min);
+      v_cal_max_ = std::max(v_cal_max_, m.voltage_max);
+    }
+    v_min_ = v_cal_min_ * (Scalar(1) - cfg_.voltage_margin);
+    v_max_ = v_cal_max_ * (Scalar(1) + cfg_.voltage_margin);
+    rate_noise_ = filter_.filter().model().q_density.template segment<3>(dist_idx::rate.start);
   }
 
-  /// One autopilot cycle at time t [s] with normalised ESC commands: predicts from the previous
-  /// call with the input held since then, fuses the measured state z, and takes (commands,
-  /// voltage) as the input for the next interval. Returns the most severe status of the cycle;
-  /// rejected data leave the estimate untouched.
-  Status step(Scalar t, const Commands& esc_commands, Scalar battery_voltage, const Measurement& z) noexcept {
-    last_ = step_impl(t, &esc_commands, battery_voltage, z);
-    return last_;
+  /// (a) One autopilot cycle at time t [s] with normalised ESC commands and the battery
+  /// voltage: predicts from the previous call with the input held since then, fuses the
+  /// measured state z, and takes the commands as the input of the next interval. Returns the
+  /// most severe status of the cycle; rejected data leave the estimate untouched.
+  Status step(double t, const Commands& esc_commands, Scalar battery_voltage, const Measurement& z) noexcept {
+    reasons_ = 0;
+    WrenchInput<Scalar> u;
+    const bool ok = mix(esc_commands, battery_voltage, &u);
+    return finish(step_impl(t, ok ? &u : nullptr, z));
   }
-
-  /// The same with PWM pulse widths [µs] (the vehicle's PWM endpoints).
-  Status step_pwm(Scalar t, const Commands& pwm_us, Scalar battery_voltage, const Measurement& z) noexcept {
+  /// (a) with PWM pulse widths [µs] (the vehicle's PWM endpoints).
+  Status step_pwm(double t, const Commands& pwm_us, Scalar battery_voltage, const Measurement& z) noexcept {
     Commands u;
     for (int i = 0; i < N; ++i) u(i) = command_from_pwm(pwm_us(i), mixer_.params().pwm);
     return step(t, u, battery_voltage, z);
   }
+  /// (b) With the collective thrust [N] and the propeller torque [N·m] (torque_known false:
+  /// unknown, see the file comment).
+  Status step_wrench(double t, const WrenchInput<Scalar>& u, const Measurement& z) noexcept {
+    reasons_ = 0;
+    const bool ok = std::isfinite(u.thrust) && (!u.torque_known || u.torque_B.allFinite());
+    if (!ok) reasons_ |= kHealthInputRejected;
+    return finish(step_impl(t, ok ? &u : nullptr, z));
+  }
+  /// (c) With a normalised thrust and the normalised hover thrust (T = m g u / u_hover), and
+  /// the propeller torque if known (nullptr: unknown).
+  Status step_normalized(double t, Scalar thrust_normalized, Scalar hover_thrust_normalized, const Measurement& z,
+                         const Vec3<Scalar>* torque_B = nullptr) noexcept {
+    reasons_ = 0;
+    WrenchInput<Scalar> u;
+    u.thrust = mixer_.params().weight() * thrust_normalized / hover_thrust_normalized;
+    u.torque_known = torque_B != nullptr;
+    if (torque_B != nullptr) u.torque_B = *torque_B;
+    const bool ok = std::isfinite(u.thrust) && hover_thrust_normalized > Scalar(0.01) &&
+                    (!u.torque_known || u.torque_B.allFinite());
+    if (!ok) reasons_ |= kHealthInputRejected;
+    return finish(step_impl(t, ok ? &u : nullptr, z));
+  }
 
   /// f̂_ext (world), η̂_ext (body) with covariance; `valid` only in kHealthy / kDegraded.
+  /// While the propeller torque is unknown η̂_ext includes it (and is not valid).
   WrenchEstimate<Scalar> estimate() const noexcept {
     WrenchEstimate<Scalar> w = filter_.wrench_estimate();
     w.valid = health_ == EstimatorHealth::kHealthy || health_ == EstimatorHealth::kDegraded;
     return w;
   }
 
+  EstimatorHealth health() const noexcept { return health_; }
+  /// Why the health is what it is: a combination of EstimatorHealthReason bits (estimator_health.hpp).
+  std::uint32_t health_reasons() const noexcept { return reasons_; }
+  Status last_status() const noexcept { return last_; }
   bool configured() const noexcept { return configured_; }
   /// Why the estimator is not configured (ok() when it is): the vehicle, the filter tuning,
   /// then this config.
@@ -153,13 +203,11 @@ class DisturbanceEstimator {
                                                << " s)";
     return v;
   }
-
-  EstimatorHealth health() const noexcept { return health_; }
-  Status last_status() const noexcept { return last_; }
   /// Time of the last accepted measurement [s].
-  Scalar time() const noexcept { return t_prev_; }
-  /// The input the next prediction will use (the mixed commands of the last valid call).
+  double time() const noexcept { return t0_ + t_prev_; }
+  /// The input the next prediction will use.
   const Input& held_input() const noexcept { return u_; }
+  bool torque_known() const noexcept { return torque_known_; }
   /// Status of the last mixing of the commands (kSaturated: commands clipped to the ESC range).
   Status last_mix_status() const noexcept { return mix_status_; }
 
@@ -167,6 +215,8 @@ class DisturbanceEstimator {
     filter_.reset();
     have_input_ = false;
     failures_ = 0;
+    out_of_order_ = 0;
+    reasons_ = 0;
     health_ = EstimatorHealth::kUninitialized;
     last_ = Status::kNotInitialized;
     mix_status_ = Status::kOk;
@@ -178,98 +228,160 @@ class DisturbanceEstimator {
   const Config& config() const noexcept { return cfg_; }
 
  private:
-  Status step_impl(Scalar t, const Commands* commands, Scalar voltage, const Measurement& z) noexcept {
-    using std::isfinite;
+  Status finish(Status s) noexcept {
+    last_ = s;
+    return s;
+  }
+
+  // Commands → wrench through the rotor maps; false (and the reason flagged) when rejected.
+  bool mix(const Commands& commands, Scalar voltage, WrenchInput<Scalar>* u) noexcept {
+    if (!(voltage >= v_min_ && voltage <= v_max_)) {  // also rejects NaN
+      mix_status_ = Status::kInvalidArgument;
+      reasons_ |= kHealthVoltageOutOfRange | kHealthInputRejected;
+      return false;
+    }
+    if (voltage < v_cal_min_ || voltage > v_cal_max_) reasons_ |= kHealthVoltageOutOfRange;
+    typename MixerType::Mix out;
+    mix_status_ = mixer_.mix(commands, voltage, out);
+    if (!is_ok(mix_status_) || !out.wrench.allFinite()) {
+      reasons_ |= kHealthInputRejected;
+      return false;
+    }
+    u->thrust = out.wrench(0);
+    u->torque_B = out.wrench.template tail<3>();
+    u->torque_known = true;
+    return true;
+  }
+
+  Status step_impl(double t, const WrenchInput<Scalar>* input, const Measurement& z) noexcept {
     if (!configured_) return Status::kInvalidConfig;
-    if (!isfinite(t)) return Status::kInvalidDt;
-    if (!filter_.initialized()) {
-      const Status si = filter_.initialize(z);
-      if (si != Status::kOk) return si;
-      t_prev_ = t;
-      failures_ = 0;
-      take_input(t, *commands, voltage);
-      health_ = classify(Status::kOk);
-      return Status::kOk;
+    if (!std::isfinite(t)) return fail(Status::kInvalidDt);
+    if (!filter_.initialized()) return start(t, input, z, Status::kOk);
+    const double dt = (t - t0_) - t_prev_;
+    if (!(dt > 0.0)) {  // repeated or out-of-order timestamp
+      reasons_ |= kHealthClockFault;
+      if (++out_of_order_ >= cfg_.clock_recovery_count) return start(t, input, z, Status::kFallback);
+      return fail(Status::kInvalidDt);
     }
-    const Scalar dt = t - t_prev_;
-    if (!(dt > Scalar(0))) return Status::kInvalidDt;  // repeated or out-of-order timestamp
+    out_of_order_ = 0;
+    if (dt > static_cast<double>(cfg_.max_gap) ||
+        dt > static_cast<double>(cfg_.max_step) * static_cast<double>(cfg_.max_substeps)) {
+      reasons_ |= kHealthGap;
+      return start(t, input, z, Status::kFallback);
+    }
     Status s = Status::kOk;
-    if (dt > cfg_.max_gap) {
-      const Status si = filter_.initialize(z);
-      if (si != Status::kOk) return si;
-      t_prev_ = t;
-      take_input(t, *commands, voltage);
-      health_ = classify(Status::kFallback);
-      return Status::kFallback;
-    }
     bool failed = false;
-    if (have_input_ && t_prev_ - t_input_ <= cfg_.input_hold) {
-      Scalar left = dt;
-      while (left > Scalar(0)) {
-        const Scalar h = left > cfg_.max_step ? cfg_.max_step : left;
-        const Status sp = filter_.predict(u_, h);
+    if (have_input_ && t_prev_ - t_input_ <= static_cast<double>(cfg_.input_hold)) {
+      double left = dt;
+      for (int k = 0; k < cfg_.max_substeps && left > 0.0; ++k) {
+        const double h = left > static_cast<double>(cfg_.max_step) ? static_cast<double>(cfg_.max_step) : left;
+        const Status sp = filter_.predict(u_, static_cast<Scalar>(h));
         s = worst(s, sp);
         if (sp != Status::kOk && sp != Status::kSaturated && sp != Status::kNotPositiveDefinite) {
           failed = true;  // rejected: the state did not advance
           break;
         }
         left -= h;
-        if (left < cfg_.max_step * Scalar(1e-6)) break;  // rounding remainder
+        if (left < static_cast<double>(cfg_.max_step) * 1e-6) break;  // rounding remainder
       }
-      if (t_prev_ > t_input_) s = worst(s, Status::kFallback);  // predicted with a held input
+      if (t_prev_ > t_input_) {
+        s = worst(s, Status::kFallback);  // predicted with a held input
+        reasons_ |= kHealthInputHeld;
+      }
     } else {
       failed = true;
       s = worst(s, Status::kFallback);  // no usable input: measurement update only
+      reasons_ |= kHealthNoInput;
     }
     const Status su = filter_.update(z);
     s = worst(s, su);
     if (su == Status::kNanInput || su == Status::kInvalidArgument || su == Status::kNotInitialized) failed = true;
-    t_prev_ = t;
-    take_input(t, *commands, voltage);
+    t_prev_ = t - t0_;
+    take_input(input);
     failures_ = failed ? failures_ + 1 : 0;
     health_ = classify(s);
     return s;
   }
 
-  void take_input(Scalar t, const Commands& commands, Scalar voltage) noexcept {
-    if (!(voltage >= v_min_ && voltage <= v_max_)) {  // also rejects NaN
-      mix_status_ = Status::kInvalidArgument;
-      return;
-    }
-    typename MixerType::Mix out;
-    mix_status_ = mixer_.mix(commands, voltage, out);
-    if (!is_ok(mix_status_) || !out.wrench.allFinite()) return;
-    u_ = out.wrench;  // [T, η_x, η_y, η_z], the filter's input layout
-    t_input_ = t;
+  // (Re-)initialisation from z at time t: the time base restarts here.
+  Status start(double t, const WrenchInput<Scalar>* input, const Measurement& z, Status reported) noexcept {
+    const Status si = filter_.initialize(z);
+    if (si != Status::kOk) return fail(si);
+    t0_ = t;
+    t_prev_ = 0.0;
+    out_of_order_ = 0;
+    failures_ = 0;
+    have_input_ = false;
+    take_input(input);
+    health_ = classify(reported);
+    return reported;
+  }
+
+  // A rejected call: nothing advanced; enough of them in a row is a fault.
+  Status fail(Status s) noexcept {
+    ++failures_;
+    if (filter_.initialized()) health_ = classify(s);
+    return s;
+  }
+
+  void take_input(const WrenchInput<Scalar>* input) noexcept {
+    if (input == nullptr) return;
+    u_ = make_disturbance_input(input->thrust, input->torque_known ? input->torque_B : Vec3<Scalar>::Zero());
+    set_torque_known(input->torque_known);
+    t_input_ = t_prev_;
     have_input_ = true;
   }
 
-  EstimatorHealth classify(Status s) const noexcept {
-    if (!filter_.initialized()) return EstimatorHealth::kUninitialized;
-    if (failures_ >= cfg_.fault_after) return EstimatorHealth::kFault;
-    const auto& P = filter_.covariance();
-    const Scalar vf = cfg_.valid_force_sigma * cfg_.valid_force_sigma;
-    const Scalar vt = cfg_.valid_torque_sigma * cfg_.valid_torque_sigma;
-    for (int i = 0; i < 3; ++i)
-      if (!(P(dist_idx::force.start + i, dist_idx::force.start + i) <= vf) ||
-          !(P(dist_idx::torque.start + i, dist_idx::torque.start + i) <= vt))
-        return EstimatorHealth::kConverging;
-    return is_ok(s) ? EstimatorHealth::kHealthy : EstimatorHealth::kDegraded;
+  void set_torque_known(bool known) noexcept {
+    if (known == torque_known_) return;
+    torque_known_ = known;
+    const Scalar q = cfg_.unknown_torque_rate_noise * cfg_.unknown_torque_rate_noise;
+    filter_.filter().model().q_density.template segment<3>(dist_idx::rate.start) =
+        known ? rate_noise_ : Vec3<Scalar>::Constant(q);
   }
 
-  static_assert(dist_input_idx::thrust.start == 0 && dist_input_idx::torque.start == 1,
-                "the mixer's wrench [T, η] must be the filter input's layout");
+  EstimatorHealth classify(Status s) noexcept {
+    if (!filter_.initialized()) return EstimatorHealth::kUninitialized;
+    if (failures_ >= cfg_.fault_after) {
+      reasons_ |= kHealthRepeatedFailures;
+      return EstimatorHealth::kFault;
+    }
+    for (int g = 0; g < dist_meas::kGroups; ++g) {
+      const auto& st = filter_.group_stats(g);
+      if (st.updates > 100u && st.nis_average > cfg_.inconsistency_nis) {
+        reasons_ |= g == dist_meas::kPosition ? kHealthPositionInconsistent : kHealthMeasurementInconsistent;
+      }
+    }
+    if (!torque_known_) reasons_ |= kHealthTorqueUnknown;
+    const auto& P = filter_.covariance();
+    const Scalar vf = cfg_.valid_force_weight * mixer_.params().weight();
+    const Vec3<Scalar> vt = filter_.config().body.inertia.diagonal() * cfg_.valid_torque_accel;
+    bool converged = true;
+    for (int i = 0; i < 3; ++i)
+      if (!(P(dist_idx::force.start + i, dist_idx::force.start + i) <= vf * vf)) converged = false;
+    if (torque_known_)
+      for (int i = 0; i < 3; ++i)
+        if (!(P(dist_idx::torque.start + i, dist_idx::torque.start + i) <= vt(i) * vt(i))) converged = false;
+    if (!converged) return EstimatorHealth::kConverging;
+    const bool problems = (reasons_ & ~kHealthTorqueUnknown) != 0u;
+    return is_ok(s) && !problems ? EstimatorHealth::kHealthy : EstimatorHealth::kDegraded;
+  }
 
   Filter filter_;
   MixerType mixer_;
   Config cfg_;
   bool configured_ = false;
-  Scalar v_min_ = Scalar(0), v_max_ = Scalar(0);
-  Input u_ = Input::Zero();
-  Scalar t_prev_ = Scalar(0);
-  Scalar t_input_ = Scalar(0);
+  Scalar v_min_ = Scalar(0), v_max_ = Scalar(0), v_cal_min_ = Scalar(0), v_cal_max_ = Scalar(0);
+  Vec3<Scalar> rate_noise_ = Vec3<Scalar>::Zero();
+  Input u_ = Input::Zero();  // the input held since the last call
+  double t0_ = 0.0;      // time base: the time of the last (re-)initialisation
+  double t_prev_ = 0.0;  // relative to t0_
+  double t_input_ = 0.0;
   bool have_input_ = false;
+  bool torque_known_ = true;
   int failures_ = 0;
+  int out_of_order_ = 0;
+  std::uint32_t reasons_ = 0;
   EstimatorHealth health_ = EstimatorHealth::kUninitialized;
   Status last_ = Status::kNotInitialized;
   Status mix_status_ = Status::kOk;

@@ -37,9 +37,19 @@ struct RigidBodyState {
   Vec3<Scalar> omega_B = Vec3<Scalar>::Zero();
 };
 
-/// Packed quaternion-form vector [p v q(x y z w) ω] used to run the generic RK4.
+/// Layout of the packed quaternion-form vector [p v q(x y z w) ω] (13 numbers, 12 degrees of
+/// freedom) used to run the generic RK4.
+namespace rb_quat_idx {
+inline constexpr Slice<0, 3> pos{};
+inline constexpr Slice<3, 3> vel{};
+inline constexpr Slice<6, 4> quat{};
+inline constexpr Slice<10, 3> rate{};
+inline constexpr int kDim = 13;
+static_assert(tiles<kDim>(pos, vel, quat, rate), "quaternion-form layout must tile");
+}  // namespace rb_quat_idx
+
 template <typename Scalar>
-using RigidBodyVector = Vec<Scalar, 13>;
+using RigidBodyVector = Vec<Scalar, rb_quat_idx::kDim>;
 
 /// Forces and torques acting on the body over one step.
 template <typename Scalar = double>
@@ -159,12 +169,11 @@ class RigidBody {
   RigidBodyVector<Scalar> quaternion_derivative(const RigidBodyState<Scalar>& s,
                                                 const Wrench<Scalar>& w) const {
     RigidBodyVector<Scalar> d;
-    d.template segment<3>(0) = s.v_W;
-    d.template segment<3>(3) = (s.q_W_B * Vec3<Scalar>(Scalar(0), Scalar(0), w.thrust) + w.f_ext_W) /
-                                   params_.mass +
-                               gravity_W<Scalar>();
-    d.template segment<4>(6) = gust::quaternion_derivative(s.q_W_B, s.omega_B);
-    d.template segment<3>(10) = angular_acceleration(s.omega_B, w.eta_prop_B + w.eta_ext_B);
+    seg(d, rb_quat_idx::pos) = s.v_W;
+    seg(d, rb_quat_idx::vel) =
+        (s.q_W_B * Vec3<Scalar>(Scalar(0), Scalar(0), w.thrust) + w.f_ext_W) / params_.mass + gravity_W<Scalar>();
+    seg(d, rb_quat_idx::quat) = gust::quaternion_derivative(s.q_W_B, s.omega_B);
+    seg(d, rb_quat_idx::rate) = angular_acceleration(s.omega_B, w.eta_prop_B + w.eta_ext_B);
     return d;
   }
 
@@ -182,21 +191,24 @@ class RigidBody {
 
   static RigidBodyVector<Scalar> pack(const RigidBodyState<Scalar>& s) {
     RigidBodyVector<Scalar> v;
-    v << s.p_W, s.v_W, s.q_W_B.coeffs(), s.omega_B;
+    seg(v, rb_quat_idx::pos) = s.p_W;
+    seg(v, rb_quat_idx::vel) = s.v_W;
+    seg(v, rb_quat_idx::quat) = s.q_W_B.coeffs();
+    seg(v, rb_quat_idx::rate) = s.omega_B;
     return v;
   }
   static RigidBodyState<Scalar> unpack(const RigidBodyVector<Scalar>& v) {
     RigidBodyState<Scalar> s;
-    s.p_W = v.template segment<3>(0);
-    s.v_W = v.template segment<3>(3);
-    s.q_W_B.coeffs() = v.template segment<4>(6);
-    s.omega_B = v.template segment<3>(10);
+    s.p_W = seg(v, rb_quat_idx::pos);
+    s.v_W = seg(v, rb_quat_idx::vel);
+    s.q_W_B.coeffs() = seg(v, rb_quat_idx::quat);
+    s.omega_B = seg(v, rb_quat_idx::rate);
     return s;
   }
   /// Projection onto the state manifold: renormalises the quaternion block.
   static RigidBodyVector<Scalar> project(const RigidBodyVector<Scalar>& v) {
     RigidBodyVector<Scalar> r = v;
-    r.template segment<4>(6).normalize();
+    seg(r, rb_quat_idx::quat).normalize();
     return r;
   }
 

@@ -25,34 +25,28 @@
 #include "gust/estimation/disturbance_ekf.hpp"
 #include "gust/estimation/disturbance_estimator.hpp"
 #include "gust/estimation/disturbance_ukf.hpp"
+#include "gust/estimation/tuning.hpp"
 #include "gust/sim/metrics.hpp"
 #include "gust/sim/scenario.hpp"
 #include "gust/sim/sensors.hpp"
 
 namespace gust::sim {
 
-/// The filters' measurement noise set from a state-estimator output model: per group, the
-/// white noise plus the Gauss–Markov drift in quadrature (the drift is slow, but a filter that
-/// ignores it is over-confident and reads the wander as a disturbance), the gyro's bias added
-/// in quadrature the same way. Floors keep R well-conditioned for a perfect sensor.
+/// The library's tuning preset for the grade of a simulated state estimator (the simulator uses
+/// the presets of gust/estimation/tuning.hpp; it does not own them).
 inline DisturbanceFilterConfig<double> tuning_for(const StateSensorParams& s,
                                                   DisturbanceFilterConfig<double> base = {}) {
-  const auto q = [](double a, double b, double floor) { return std::max(std::sqrt(a * a + b * b), floor); };
-  base.meas_sigma_pos.setConstant(q(s.pos_white, s.pos_drift, 1e-4));
-  base.meas_sigma_vel.setConstant(q(s.vel_white, s.vel_drift, 1e-3));
-  base.meas_sigma_att.setConstant(q(s.att_white, s.att_drift, 1e-4));
-  base.meas_sigma_rate.setConstant(q(s.gyro_white, s.gyro_bias, 1e-4));
-  return base;
+  return disturbance_tuning(s.grade, base);
 }
 
-/// Filter: DisturbanceEkf<double> or DisturbanceUkf<double>.
-template <class Filter>
-class FilterEstimator final : public EstimatorAdapter<4> {
+/// Filter: DisturbanceEkf<double[, bias]> or DisturbanceUkf<…>; N rotors.
+template <class Filter, int N = 4>
+class FilterEstimator final : public EstimatorAdapter<N> {
  public:
-  using FrontEnd = DisturbanceEstimator<Filter, 4>;
-  using Commands = Eigen::Matrix<double, 4, 1>;
+  using FrontEnd = DisturbanceEstimator<Filter, N>;
+  using Commands = Eigen::Matrix<double, N, 1>;
 
-  FilterEstimator(std::string name, const VehicleParams<double, 4>& vehicle,
+  FilterEstimator(std::string name, const VehicleParams<double, N>& vehicle,
                   const DisturbanceFilterConfig<double>& tuning,
                   const DisturbanceEstimatorConfig<double>& front_end = {})
       : name_(std::move(name)), est_(vehicle, tuning, front_end) {}

@@ -16,6 +16,7 @@
 
 #include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/estimation/tuning.hpp"
 #include "gust/geometry/so3.hpp"
 #include "gust/model/rigid_body.hpp"
 #include "gust/sim/random.hpp"
@@ -29,6 +30,7 @@ struct StateMeasurement {
 };
 
 struct StateSensorParams {
+  SensorGrade grade = SensorGrade::kMocap;  ///< which tuning preset matches this sensor
   double rate_hz = 100.0;
   double latency_s = 0.0;
   double pos_white = 0.0, pos_drift = 0.0, pos_drift_tau = 30.0;        ///< [m], [m], [s]
@@ -51,6 +53,7 @@ struct StateSensorParams {
   /// Outdoor GPS (u-blox M8-class) + IMU; attitude from the IMU alone.
   static StateSensorParams gps() {
     StateSensorParams p;
+    p.grade = SensorGrade::kGpsIns;
     p.rate_hz = 100.0;
     p.latency_s = 0.010;
     p.pos_white = 0.05;

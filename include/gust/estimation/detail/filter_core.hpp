@@ -64,6 +64,11 @@ class FilterCore {
   bool configured() const noexcept { return configured_; }
   /// Why the configuration is invalid (ok() when it is valid).
   Validation validation() const { return config_.validate(); }
+  /// kInvalidConfig, kNotInitialized, or kOk when predictions and updates may run.
+  Status ready() const noexcept {
+    if (!configured_) return Status::kInvalidConfig;
+    return initialized_ ? Status::kOk : Status::kNotInitialized;
+  }
 
   /// Re-initialises the states a selection measurement observes from it (see
   /// selection_reset in kalman_update.hpp): for recovery after a long run of gated updates.
@@ -122,12 +127,6 @@ class FilterCore {
   FilterCore(const Model& model, const Config& config)
       : model_(model), config_(config), configured_(config.validate().ok()) {
     reset();
-  }
-
-  /// kInvalidConfig, kNotInitialized, or kOk when predictions and updates may run.
-  Status ready() const noexcept {
-    if (!configured_) return Status::kInvalidConfig;
-    return initialized_ ? Status::kOk : Status::kNotInitialized;
   }
 
   void make_full() const noexcept {
