@@ -1,20 +1,10 @@
 // Needs C++ exceptions (offline code: rotor-map calibration); #errors without them.
 // Least-squares calibration of the voltage-dependent rotor maps of paper §II-B
-// (gust/model/rotor_map.hpp) from thrust-stand samples (u, V, f[, η]), with residual
-// statistics, parameter covariances and an optional steady-state extraction for step logs.
+// (gust/model/rotor_map.hpp) from thrust-stand samples (u, V, f[, η]): which samples enter,
+// whether voltage terms are identifiable, the monotone thrust fit and the torque fit, with
+// residual statistics and parameter covariances. The regression is detail/calibration_lsq.hpp,
+// the monotonicity constraints detail/monotone_lsq.hpp, step logs steady_state.hpp.
 // Runs once, offline: dynamic Eigen types and exceptions are fine here.
-//
-// Model (per map): y = θᵀ φ(u, V), θ = [a0 b0 a1 b1 a2 b2] (thrust) or [c0 d0 c1 d1 c2 d2]
-// (torque), φ = [1, V, u, uV, u², u²V]. The regression is solved by column-pivoting QR on
-// centred and scaled voltage columns (raw [1, V] columns are nearly collinear at V ≈ 12 V);
-// the covariance is σ̂² (XᵀX)⁻¹ with σ̂² = SSR / (n − p), obtained from the R factor.
-//
-// Monotonicity: rotor_map validate() requires df/du > 0 on [0, 1] × [V_min, V_max]. df/du is
-// linear in θ and bilinear in (u, V), so the requirement is exactly four linear inequalities
-// (the corners). With `monotonic` (default) the thrust fit is the least-squares fit subject
-// to df/du >= min_slope at the corners: a convex QP with at most 4 constraints, solved
-// exactly by enumerating the 16 active sets (each an equality-constrained least squares).
-// When the unconstrained fit already satisfies them, both are identical.
 #pragma once
 
 #include <algorithm>
@@ -31,94 +21,13 @@
 
 #include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/model/detail/calibration_lsq.hpp"
+#include "gust/model/detail/monotone_lsq.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/rotor_sample.hpp"
+#include "gust/model/steady_state.hpp"
 
 namespace gust {
-
-/// How to find the steady state of a step test (RCbenchmark "steps" scripts hold each
-/// command for ~1 s): split the log where the command changes, drop the transient at the
-/// start of each constant-command segment, average the rest (the plateau).
-struct SteadyStateOptions {
-  double settle_time_s = 0.3;        ///< Dropped after each command change (logs with time).
-  std::size_t settle_samples = 5;    ///< Dropped after each change when a sample has no time.
-  std::size_t min_samples = 3;       ///< Plateaus with fewer settled samples are discarded.
-  double command_tolerance = 1e-4;   ///< Commands closer than this are one step (0.1 µs of PWM).
-
-  Validation validate() const {
-    Validation v("steady_state");
-    v.non_negative("settle_time_s", settle_time_s)
-        .require(min_samples >= 1, "min_samples", "must be >= 1")
-        .positive("command_tolerance", command_tolerance);
-    return v;
-  }
-};
-
-/// One constant-command segment of a step log and the average of its settled part.
-struct Plateau {
-  std::size_t segment_begin = 0;  ///< First sample of the constant-command segment.
-  std::size_t segment_end = 0;    ///< One past its last sample.
-  std::size_t begin = 0;          ///< First settled sample averaged.
-  std::size_t end = 0;            ///< One past the last settled sample averaged.
-  RotorSample mean;               ///< Average of samples [begin, end) (torque: of the finite ones).
-  double thrust_std = 0.0;        ///< Sample standard deviation of the thrust on the plateau [N].
-};
-
-/// Splits `samples` (in log order) into constant-command segments, drops each segment's
-/// transient and averages the rest. Segments too short to settle are skipped, so a ramp log
-/// (command changing every sample) yields no plateau at all.
-inline std::vector<Plateau> extract_steady_state(const std::vector<RotorSample>& samples,
-                                                 const SteadyStateOptions& options = {}) {
-  validated(options);
-  std::vector<Plateau> plateaus;
-  std::size_t seg = 0;
-  while (seg < samples.size()) {
-    std::size_t seg_end = seg + 1;
-    while (seg_end < samples.size() &&
-           std::abs(samples[seg_end].command - samples[seg].command) <= options.command_tolerance)
-      ++seg_end;
-    std::size_t begin = seg;
-    const double t0 = samples[seg].time_s;
-    if (std::isfinite(t0)) {
-      while (begin < seg_end && !(samples[begin].time_s - t0 >= options.settle_time_s)) ++begin;
-    } else {
-      begin = std::min(seg_end, seg + options.settle_samples);
-    }
-    if (seg_end - begin >= options.min_samples && std::isfinite(samples[seg].command)) {
-      Plateau p;
-      p.segment_begin = seg;
-      p.segment_end = seg_end;
-      p.begin = begin;
-      p.end = seg_end;
-      const double n = static_cast<double>(seg_end - begin);
-      double u = 0, v = 0, f = 0, t = 0, eta = 0;
-      std::size_t n_eta = 0;
-      for (std::size_t k = begin; k < seg_end; ++k) {
-        u += samples[k].command;
-        v += samples[k].voltage;
-        f += samples[k].thrust_N;
-        t += samples[k].time_s;
-        if (std::isfinite(samples[k].torque_Nm)) {
-          eta += samples[k].torque_Nm;
-          ++n_eta;
-        }
-      }
-      p.mean.command = u / n;
-      p.mean.voltage = v / n;
-      p.mean.thrust_N = f / n;
-      p.mean.time_s = t / n;
-      p.mean.torque_Nm =
-          n_eta > 0 ? eta / static_cast<double>(n_eta) : std::numeric_limits<double>::quiet_NaN();
-      double ss = 0;
-      for (std::size_t k = begin; k < seg_end; ++k)
-        ss += (samples[k].thrust_N - p.mean.thrust_N) * (samples[k].thrust_N - p.mean.thrust_N);
-      p.thrust_std = n > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
-      if (std::isfinite(p.mean.voltage) && std::isfinite(p.mean.thrust_N)) plateaus.push_back(p);
-    }
-    seg = seg_end;
-  }
-  return plateaus;
-}
 
 enum class VoltageTerms : std::uint8_t {
   kAuto,  ///< Fit b_j, d_j when the voltage varies enough; otherwise fit a_j, c_j only.
@@ -150,14 +59,6 @@ struct CalibrationOptions {
   }
 };
 
-struct FitStatistics {
-  std::size_t n = 0;        ///< Samples (or plateaus) used.
-  double rms = 0.0;         ///< sqrt(mean r²).
-  double max_abs = 0.0;     ///< max |r|.
-  double r_squared = 0.0;   ///< 1 − SSR / SST.
-  double sigma = 0.0;       ///< Residual standard error sqrt(SSR / (n − p)).
-};
-
 template <typename Scalar = double>
 struct RotorFit {
   RotorMap<Scalar> map;
@@ -177,127 +78,6 @@ struct RotorFit {
   double command_max_used = 0.0;
   std::vector<std::string> notes;        ///< What the fit decided, for reports.
 };
-
-namespace detail {
-
-struct LsqPoint {
-  double u, v, y;
-};
-
-struct LsqResult {
-  Eigen::Matrix<double, 6, 1> theta = Eigen::Matrix<double, 6, 1>::Zero();  // [x0 y0 x1 y1 x2 y2]
-  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
-  FitStatistics stats;
-  int active = 0;
-};
-
-// Regressors in the centred voltage vc = (V − V_c) / V_s; `with_v` selects the 6- or 3-term model.
-inline Eigen::RowVectorXd lsq_row(double u, double vc, bool with_v) {
-  Eigen::RowVectorXd r(with_v ? 6 : 3);
-  if (with_v)
-    r << 1.0, vc, u, u * vc, u * u, u * u * vc;
-  else
-    r << 1.0, u, u * u;
-  return r;
-}
-
-// Least squares of y on φ(u, vc), optionally subject to G θ' >= h (θ' in centred units),
-// solved by active-set enumeration of the KKT systems (at most 4 constraints).
-inline LsqResult solve_lsq(const std::vector<LsqPoint>& pts, double v_center, double v_scale,
-                           bool with_v, const Eigen::MatrixXd& G, const Eigen::VectorXd& h) {
-  const Eigen::Index p = with_v ? 6 : 3;
-  const Eigen::Index n = static_cast<Eigen::Index>(pts.size());
-  Eigen::MatrixXd X(n, p);
-  Eigen::VectorXd y(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    X.row(k) = lsq_row(pts[k].u, (pts[k].v - v_center) / v_scale, with_v);
-    y(k) = pts[k].y;
-  }
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(X);
-  if (qr.rank() < p)
-    throw std::runtime_error(
-        "rotor calibration: the regression is rank deficient (need at least 3 distinct "
-        "commands, and voltages that vary independently of the command to fit voltage terms)");
-  Eigen::VectorXd theta = qr.solve(y);
-
-  // (XᵀX)⁻¹ = P R⁻¹ R⁻ᵀ Pᵀ from X P = Q R.
-  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
-  const Eigen::MatrixXd Rinv =
-      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
-  const Eigen::MatrixXd P = qr.colsPermutation();
-  const Eigen::MatrixXd XtX_inv = P * Rinv * Rinv.transpose() * P.transpose();
-
-  int active = 0;
-  if (G.rows() > 0) {
-    const double tol = 1e-12 * std::max(1.0, h.cwiseAbs().maxCoeff());
-    const bool feasible = ((G * theta - h).array() >= -tol).all();
-    if (!feasible) {
-      const Eigen::MatrixXd H = X.transpose() * X;
-      const Eigen::VectorXd g = X.transpose() * y;
-      const int m = static_cast<int>(G.rows());
-      double best = std::numeric_limits<double>::infinity();
-      Eigen::VectorXd best_theta = theta;
-      for (unsigned set = 1; set < (1u << m); ++set) {
-        std::vector<int> rows;
-        for (int i = 0; i < m; ++i)
-          if (set & (1u << i)) rows.push_back(i);
-        const Eigen::Index s = static_cast<Eigen::Index>(rows.size());
-        Eigen::MatrixXd K = Eigen::MatrixXd::Zero(p + s, p + s);
-        Eigen::VectorXd rhs(p + s);
-        K.topLeftCorner(p, p) = H;
-        rhs.head(p) = g;
-        for (Eigen::Index i = 0; i < s; ++i) {
-          K.block(p + i, 0, 1, p) = G.row(rows[static_cast<std::size_t>(i)]);
-          K.block(0, p + i, p, 1) = G.row(rows[static_cast<std::size_t>(i)]).transpose();
-          rhs(p + i) = h(rows[static_cast<std::size_t>(i)]);
-        }
-        const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
-        if (!lu.isInvertible()) continue;
-        const Eigen::VectorXd sol = lu.solve(rhs);
-        const Eigen::VectorXd cand = sol.head(p);
-        if (!((G * cand - h).array() >= -tol).all()) continue;
-        const double obj = (X * cand - y).squaredNorm();
-        if (obj < best) {
-          best = obj;
-          best_theta = cand;
-        }
-      }
-      if (!std::isfinite(best))
-        throw std::runtime_error("rotor calibration: no monotonic fit satisfies the constraints");
-      theta = best_theta;
-    }
-    active = static_cast<int>(((G * theta - h).array() <= tol).count());
-  }
-
-  LsqResult out;
-  const Eigen::VectorXd r = y - X * theta;
-  const double ssr = r.squaredNorm();
-  const double sst = (y.array() - y.mean()).square().sum();
-  out.stats.n = static_cast<std::size_t>(n);
-  out.stats.rms = std::sqrt(ssr / static_cast<double>(n));
-  out.stats.max_abs = r.cwiseAbs().maxCoeff();
-  out.stats.r_squared = sst > 0 ? 1.0 - ssr / sst : (ssr > 0 ? 0.0 : 1.0);
-  out.stats.sigma = std::sqrt(ssr / static_cast<double>(n - p));
-  out.active = active;
-
-  // Back to the original coefficients: x_j + y_j V = (x'_j − y'_j V_c / V_s) + (y'_j / V_s) V.
-  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(6, p);
-  if (with_v) {
-    for (int j = 0; j < 3; ++j) {
-      T(2 * j, 2 * j) = 1.0;
-      T(2 * j, 2 * j + 1) = -v_center / v_scale;
-      T(2 * j + 1, 2 * j + 1) = 1.0 / v_scale;
-    }
-  } else {
-    for (int j = 0; j < 3; ++j) T(2 * j, j) = 1.0;
-  }
-  out.theta = T * theta;
-  const double sigma2 = out.stats.sigma * out.stats.sigma;
-  out.cov = sigma2 * T * XtX_inv * T.transpose();
-  return out;
-}
-
-}  // namespace detail
 
 /// Fits thrust (and torque) maps to `samples`. Throws std::invalid_argument for bad options
 /// and std::runtime_error when the data cannot determine the map (too few samples, a single
@@ -402,21 +182,7 @@ RotorFit<Scalar> fit_rotor_map(const std::vector<RotorSample>& samples,
   fit.min_slope = options.min_slope_fraction * std::max(f_max - f_min, 1e-12);
   Eigen::MatrixXd G(0, with_v ? 6 : 3);
   Eigen::VectorXd h(0);
-  if (options.monotonic) {
-    const int m = with_v ? 4 : 2;
-    G.resize(m, with_v ? 6 : 3);
-    h.setConstant(m, fit.min_slope);
-    int row = 0;
-    for (const double u : {0.0, 1.0}) {
-      if (with_v) {
-        for (const double vc : {-1.0, 1.0}) {  // V_min, V_max in centred units
-          G.row(row++) << 0.0, 0.0, 1.0, vc, 2.0 * u, 2.0 * u * vc;
-        }
-      } else {
-        G.row(row++) << 0.0, 1.0, 2.0 * u;
-      }
-    }
-  }
+  if (options.monotonic) detail::corner_slope_constraints(with_v, fit.min_slope, G, h);
 
   std::vector<detail::LsqPoint> pts;
   pts.reserve(used.size());
