@@ -205,8 +205,8 @@ int main(int argc, char** argv) {
   std::cout << "coefficients (+- 1 standard error of the unconstrained fit):\n";
   print_coefficients("thrust f(u,V) [N]", map.a, map.b, fit.thrust_covariance, "a", "b", "N");
   if (fit.torque_fitted)
-    print_coefficients("torque eta(u,V) [N m]", map.c, map.d, fit.torque_covariance, "c", "d",
-                       "N m");
+    print_coefficients(fit.torque_rejected ? "torque eta(u,V) [N m], rejected" : "torque eta(u,V) [N m]",
+                       fit.fitted_c, fit.fitted_d, fit.torque_covariance, "c", "d", "N m");
   std::cout << "residuals:\n";
   print_stats("thrust", fit.thrust, "N");
   if (fit.torque_fitted) print_stats("torque", fit.torque, "N m");
@@ -288,13 +288,13 @@ int main(int argc, char** argv) {
               << "\n";
   }
 
-  const gust::Validation valid = map.validate();
+  const gust::Validation valid = map.validate_on(args.fit.command_min, args.fit.command_max);
   if (!valid) {
     std::cerr << "gust_fit_rotor_map: the fitted map is invalid: " << valid.message() << "\n";
     return 3;
   }
-  std::cout << "map: valid on u in [0, 1], V in [" << map.voltage_min << ", " << map.voltage_max
-            << "] V\n";
+  std::cout << "map: valid on u in [" << args.fit.command_min << ", " << args.fit.command_max << "], V in ["
+            << map.voltage_min << ", " << map.voltage_max << "] V\n";
   if (args.cpp) std::cout << gust::rotor_map_cpp_initializer(map);
   if (!args.output.empty()) {
     std::ofstream out(args.output);

@@ -1,4 +1,4 @@
-// Vehicles and the nonlinear rotor map shared by the model tests (mixer, mixer variants, calibration).
+// Vehicles and rotor maps shared by the model tests (rotor map, vehicle, mixer, calibration).
 #pragma once
 
 #include <algorithm>
@@ -21,10 +21,38 @@ inline gust::RotorMap<double> nonlinear_map() {
   return m;
 }
 
+// A 6S map (21.0–25.2 V) shaped like a real thrust-stand fit whose ESC idles at 1400 µs
+// (u = 0.4): df/du at u = 0 is a1 + b1 V = 14.574 − 0.6 V, negative above 24.29 V, and the
+// drag torque (0.02 × thrust) is negative at u = 0 above 25 V. Both are outside the commands
+// a vehicle with command_min = 0.4 sends; on [0.4, 1] the map is increasing and η > 0.
+template <typename Scalar = double>
+gust::RotorMap<Scalar> six_s_idle_map() {
+  gust::RotorMap<Scalar> m;
+  m.a << Scalar(0.5), Scalar(14.574), Scalar(-10.0);
+  m.b << Scalar(-0.02), Scalar(-0.6), Scalar(2.0);
+  m.c = Scalar(0.02) * m.a;
+  m.d = Scalar(0.02) * m.b;
+  m.voltage_min = Scalar(21.0);
+  m.voltage_max = Scalar(25.2);
+  return m;
+}
+
+// A 4 kg quad-X on that map, idling at u = 0.4 (nominal 22.2 V).
+template <typename Scalar = double>
+gust::VehicleParams<Scalar, 4> six_s_quad(const gust::RotorMap<Scalar>& map = six_s_idle_map<Scalar>()) {
+  const gust::Mat3<Scalar> J = gust::Vec3<Scalar>(Scalar(0.08), Scalar(0.08), Scalar(0.15)).asDiagonal();
+  gust::VehicleParams<Scalar, 4> p = gust::quad_x<Scalar>(Scalar(4.0), Scalar(0.35), J, map, Scalar(22.2));
+  p.command_min = Scalar(0.4);
+  return p;
+}
+
 const Eigen::Matrix3d kInertia = Eigen::Vector3d(0.01, 0.012, 0.02).asDiagonal();
 
 inline gust::VehicleParams<double, 4> nonlinear_quad_x() {
   return gust::quad_x(1.0, 0.2, kInertia, nonlinear_map(), 11.1);
+}
+inline gust::VehicleParams<double, 4> thrust_only_quad_x() {
+  return gust::quad_x(1.0, 0.2, kInertia, nonlinear_map().without_torque(), 11.1);
 }
 inline gust::VehicleParams<double, 6> nonlinear_hexa() {
   return gust::regular_multirotor<double, 6>(1.5, 0.25, kInertia, nonlinear_map(), 11.1, 0.0,

@@ -301,3 +301,81 @@ TEST_CASE("mixer construction validates its inputs", "[model][mixer]") {
   REQUIRE((mixer.allocation_matrix() * mixer.allocation_pseudo_inverse()).isApprox(Eigen::Matrix4d::Identity(), 1e-12));
 }
 
+
+TEST_CASE("mixer without a torque model reports the yaw torque as unknown", "[model][mixer][no_torque]") {
+  const auto p = thrust_only_quad_x();
+  const gust::Mixer<double, 4> mixer(p);
+  const gust::Mixer<double, 4> with_torque(nonlinear_quad_x());
+  REQUIRE(mixer.configured());
+  REQUIRE_FALSE(mixer.yaw_torque_known());
+  REQUIRE(with_torque.yaw_torque_known());
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> U(0.0, 1.0), Vd(10.5, 12.6);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector4d u(U(rng), U(rng), U(rng), U(rng));
+    const double V = Vd(rng);
+    gust::MixResult<double, 4> out, ref;
+    REQUIRE(mixer.mix(u, V, out) == gust::Status::kOk);
+    with_torque.mix(u, V, ref);
+    REQUIRE_FALSE(out.yaw_torque_known);
+    REQUIRE(ref.yaw_torque_known);
+    REQUIRE(std::isnan(out.wrench(3)));
+    REQUIRE(out.torque_Nm.array().isNaN().all());
+    REQUIRE(out.wrench.head<3>() == ref.wrench.head<3>());
+    REQUIRE(out.thrust_N == ref.thrust_N);
+    Eigen::Matrix4d J, J_ref;
+    REQUIRE(mixer.wrench_jacobian(u, V, J) == gust::Status::kOk);
+    with_torque.wrench_jacobian(u, V, J_ref);
+    REQUIRE(J.topRows<3>() == J_ref.topRows<3>());
+    REQUIRE(J.row(3).array().isNaN().all());
+  }
+  // Bad input: the documented safe zeros, and still the flag.
+  gust::MixResult<double, 4> out;
+  REQUIRE(mixer.mix(Eigen::Vector4d::Constant(std::nan("")), 11.1, out) == gust::Status::kNanInput);
+  REQUIRE(out.wrench.allFinite());
+  REQUIRE_FALSE(out.yaw_torque_known);
+}
+
+TEST_CASE("allocation without a torque model holds the spin balance and drops a yaw request",
+          "[model][mixer][no_torque]") {
+  const auto p = thrust_only_quad_x();
+  const gust::Mixer<double, 4> mixer(p);
+  Eigen::Vector4d sigma;
+  for (int i = 0; i < 4; ++i) sigma(i) = gust::reaction_torque_sign(p.rotor_spin[static_cast<std::size_t>(i)]);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (const double V : {10.5, 11.1, 12.6}) {
+    const Eigen::Vector4d scale = wrench_scale(nonlinear_quad_x(), V);
+    for (int k = 0; k < 100; ++k) {
+      // Thrust and roll/pitch well inside the envelope.
+      const Eigen::Vector4d want(10.0 + 2.0 * U(rng), 0.2 * U(rng), 0.2 * U(rng), 0.0);
+      gust::AllocationResult<double, 4> a;
+      REQUIRE(mixer.allocate(want, V, a) == gust::Status::kOk);
+      REQUIRE_FALSE(a.yaw_torque_known);
+      REQUIRE(a.yaw_scale == 1.0);
+      REQUIRE(std::isnan(a.wrench(3)));
+      REQUIRE(((a.wrench.head<3>() - want.head<3>()).array() / scale.head<3>().array()).abs().maxCoeff() <= 1e-9);
+      REQUIRE(std::abs(sigma.dot(a.thrust_N)) <= 1e-9 * scale(0));
+      // A yaw request cannot be met: dropped, with a status; the rest is unchanged.
+      gust::AllocationResult<double, 4> b;
+      Eigen::Vector4d yaw = want;
+      yaw(3) = 0.05;
+      REQUIRE(mixer.allocate(yaw, V, b) == gust::Status::kSaturated);
+      REQUIRE(b.yaw_scale == 0.0);
+      REQUIRE(b.roll_pitch_scale == 1.0);
+      REQUIRE_FALSE(b.thrust_adjusted);
+      REQUIRE(b.command == a.command);
+    }
+  }
+  // Saturation still follows the priority order on the known rows.
+  gust::AllocationResult<double, 4> a;
+  REQUIRE(mixer.allocate(Eigen::Vector4d(40.0, 0.05, 0.0, 0.0), 11.1, a) == gust::Status::kSaturated);
+  REQUIRE(a.thrust_adjusted);
+  REQUIRE(a.roll_pitch_scale == 1.0);
+  REQUIRE(a.wrench(1) == Approx(0.05).epsilon(1e-9));
+  REQUIRE((a.command.array() <= 1.0).all());
+  // NaN input.
+  REQUIRE(mixer.allocate(Eigen::Vector4d(std::nan(""), 0, 0, 0), 11.1, a) == gust::Status::kNanInput);
+  REQUIRE(a.command.allFinite());
+  REQUIRE_FALSE(a.yaw_torque_known);
+}

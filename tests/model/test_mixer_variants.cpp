@@ -41,9 +41,36 @@ TEST_CASE("hexa: allocation then mixing reproduces the wrench when unsaturated",
 }
 
 
+TEST_CASE("hexa and float mixers without a torque model", "[model][mixer][no_torque]") {
+  auto p6 = nonlinear_hexa();
+  for (auto& m : p6.rotor_map) m = m.without_torque();
+  const gust::Mixer<double, 6> hexa(p6);
+  REQUIRE(hexa.configured());
+  Eigen::Matrix<double, 6, 1> sigma;
+  for (int i = 0; i < 6; ++i) sigma(i) = gust::reaction_torque_sign(p6.rotor_spin[static_cast<std::size_t>(i)]);
+  const Eigen::Vector4d want(15.0, 0.1, -0.1, 0.0);
+  gust::AllocationResult<double, 6> a;
+  REQUIRE(hexa.allocate(want, 11.1, a) == gust::Status::kOk);
+  REQUIRE(a.wrench.head<3>().isApprox(want.head<3>(), 1e-9));
+  REQUIRE(std::abs(sigma.dot(a.thrust_N)) <= 1e-9 * want(0));
+  REQUIRE(std::isnan(a.wrench(3)));
+
+  auto pf = gust::hummingbird_700g<float>();
+  for (auto& m : pf.rotor_map) m = m.without_torque();
+  const gust::Mixer<float, 4> quad_f(pf);
+  REQUIRE(quad_f.configured());
+  gust::AllocationResult<float, 4> af;
+  REQUIRE(quad_f.allocate(Eigen::Vector4f(7.0f, 0.05f, -0.02f, 0.0f), 11.1f, af) == gust::Status::kOk);
+  REQUIRE(af.wrench.head<3>().isApprox(Eigen::Vector3f(7.0f, 0.05f, -0.02f), 1e-4f));
+  gust::MixResult<float, 4> mf;
+  REQUIRE(quad_f.mix(af.command, 11.1f, mf) == gust::Status::kOk);
+  REQUIRE(std::isnan(mf.wrench(3)));
+}
+
 TEST_CASE("mix and allocate do not allocate on the heap", "[model][mixer][alloc]") {
   REQUIRE(gust_test::counting_operators_installed());
   const gust::Mixer<double, 4> quad(nonlinear_quad_x());
+  const gust::Mixer<double, 4> thrust_only(thrust_only_quad_x());
   const gust::Mixer<double, 6> hexa(nonlinear_hexa());
   const gust::Mixer<float, 4> quad_f(gust::hummingbird_700g<float>());
   gust::MixResult<double, 4> m4;
@@ -65,6 +92,9 @@ TEST_CASE("mix and allocate do not allocate on the heap", "[model][mixer][alloc]
     hexa.allocate(unsat, 11.1, a6);
     hexa.allocate(sat, 11.1, a6);
     quad_f.allocate(unsat.cast<float>(), 11.1f, af);
+    thrust_only.mix(Eigen::Vector4d::Constant(0.5), 11.1, m4);
+    thrust_only.allocate(unsat, 11.1, a4);
+    thrust_only.allocate(sat, 11.1, a4);
     used = counter.count();
   }
   REQUIRE(used == 0);

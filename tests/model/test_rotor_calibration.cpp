@@ -397,7 +397,10 @@ TEST_CASE("real RCbenchmark sample: residual reported, fitted thrust monotonic",
 
   REQUIRE(full.map.validate().ok());
   REQUIRE(full_slope > 0.0);
-  REQUIRE(part.map.validate().ok());
+  // Fitted on u <= 0.8, the map is constrained and validated there (a vehicle using it must
+  // keep command_max <= 0.8, or fit the range it flies).
+  INFO(part.map.validate_on(0.0, 0.8).message());
+  REQUIRE(part.map.validate_on(0.0, 0.8).ok());
   REQUIRE(part_slope > 0.0);
   // Before the collapse the quadratic explains the data down to the noise level...
   REQUIRE(part.thrust.rms < 2.0 * sd_part);
@@ -405,4 +408,106 @@ TEST_CASE("real RCbenchmark sample: residual reported, fitted thrust monotonic",
   // ...and the plain least-squares fit over the whole range is not invertible (the data fall).
   REQUIRE_FALSE(free_full.map.validate().ok());
   REQUIRE(full.thrust.rms > part.thrust.rms);
+}
+
+TEST_CASE("a 6S stand idling at 1400 us is fitted on its command range, not on 0 to 1",
+          "[model][calibration][regression]") {
+  const gust::RotorMap<double> truth = six_s_idle_map();
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> U(0.4, 1.0), V(21.0, 25.2);
+  std::normal_distribution<double> nf(0.0, 0.05), ne(0.0, 1e-3);
+  std::vector<gust::RotorSample> s(1500);
+  for (auto& x : s) {
+    x.command = U(rng);
+    x.voltage = V(rng);
+    x.thrust_N = truth.thrust(x.command, x.voltage) + nf(rng);
+    x.torque_Nm = truth.torque(x.command, x.voltage) + ne(rng);
+  }
+  gust::CalibrationOptions idle;
+  idle.command_min = 0.4;
+  const auto fit = gust::fit_rotor_map(s, idle);
+  INFO(fit.map.validate_on(0.4, 1.0).message());
+  REQUIRE(fit.map.validate_on(0.4, 1.0).ok());
+  REQUIRE(fit.active_monotonic_constraints == 0);
+  REQUIRE(fit.map.torque_known);
+  REQUIRE_FALSE(fit.torque_rejected);
+  const auto th_hat = thrust_theta(fit.map), th = thrust_theta(truth);
+  for (int j = 0; j < 6; ++j) REQUIRE(std::abs(th_hat(j) - th(j)) <= 5.0 * std::sqrt(fit.thrust_covariance(j, j)));
+  REQUIRE(six_s_quad(fit.map).validate().ok());
+
+  // Constrained on [0, 1] instead, as before: the unmeasured corner u = 0 bends the fit away
+  // from the data, and the torque, negative at u = 0 above 25 V, is rejected there.
+  const auto whole = gust::fit_rotor_map(s);
+  auto worst_error = [&](const gust::RotorMap<double>& m) {  // against the truth, where the stand measured
+    double e = 0;
+    for (int i = 0; i <= 60; ++i)
+      for (int j = 0; j <= 10; ++j) {
+        const double u = 0.4 + 0.01 * i, v = 21.0 + 0.42 * j;
+        e = std::max(e, std::abs(m.thrust(u, v) - truth.thrust(u, v)));
+      }
+    return e;
+  };
+  const double e_range = worst_error(fit.map), e_whole = worst_error(whole.map);
+  std::cout << "[6S idle] worst thrust error on the measured range: " << e_range << " N fitted on [0.4, 1], "
+            << e_whole << " N constrained on [0, 1]\n";
+  REQUIRE(whole.active_monotonic_constraints >= 1);
+  REQUIRE(e_whole > 2.0 * e_range);
+  REQUIRE(whole.torque_rejected);
+}
+
+TEST_CASE("a torque fit that goes negative on the command range is disabled, the thrust kept",
+          "[model][calibration]") {
+  const gust::RotorMap<double> truth = truth_map();
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> U(0.0, 1.0), V(10.5, 12.6);
+  std::normal_distribution<double> nf(0.0, 0.01);
+  std::vector<gust::RotorSample> s(800);
+  for (auto& x : s) {
+    x.command = U(rng);
+    x.voltage = V(rng);
+    x.thrust_N = truth.thrust(x.command, x.voltage) + nf(rng);
+    // Torque logged only above u = 0.4 and exactly linear there: its fit extrapolates to
+    // −0.006 N·m at u = 0.
+    x.torque_Nm = x.command >= 0.4 ? 0.03 * x.command - 0.006 : std::numeric_limits<double>::quiet_NaN();
+  }
+  const auto fit = gust::fit_rotor_map(s);
+  REQUIRE(fit.torque_fitted);
+  REQUIRE(fit.torque_rejected);
+  REQUIRE_FALSE(fit.map.torque_known);
+  INFO(fit.torque_rejection);
+  REQUIRE(fit.torque_rejection.find("rotor_map.torque must be >= 0 on the command range [0, 1]") == 0);
+  REQUIRE(fit.fitted_c(0) == Approx(-0.006).margin(1e-9));
+  REQUIRE(fit.map.validate().ok());
+  bool noted = false;
+  for (const auto& n : fit.notes) noted = noted || n.find("torque model disabled") == 0;
+  REQUIRE(noted);
+  // The thrust is the same as without any torque.
+  gust::CalibrationOptions no_torque;
+  no_torque.fit_torque = false;
+  const auto thrust_only = gust::fit_rotor_map(s, no_torque);
+  REQUIRE(thrust_only.map.a == fit.map.a);
+  REQUIRE(thrust_only.map.b == fit.map.b);
+  REQUIRE_FALSE(thrust_only.map.torque_known);
+  REQUIRE_FALSE(thrust_only.torque_fitted);
+  REQUIRE_FALSE(thrust_only.torque_rejected);
+  // Restricted to where the torque was measured, it is kept.
+  gust::CalibrationOptions measured;
+  measured.command_min = 0.4;
+  const auto kept = gust::fit_rotor_map(s, measured);
+  REQUIRE_FALSE(kept.torque_rejected);
+  REQUIRE(kept.map.torque_known);
+  REQUIRE(kept.map.validate_on(0.4, 1.0).ok());
+}
+
+TEST_CASE("calibration without torque samples gives a map without a torque model", "[model][calibration]") {
+  auto s = random_samples(truth_map(), 300, 0.01, 1e-4, 13);
+  for (auto& x : s) x.torque_Nm = std::numeric_limits<double>::quiet_NaN();
+  const auto fit = gust::fit_rotor_map(s);
+  REQUIRE_FALSE(fit.torque_fitted);
+  REQUIRE_FALSE(fit.map.torque_known);
+  REQUIRE(fit.map.validate().ok());
+  const auto fit_f = gust::fit_rotor_map<float>(s);
+  REQUIRE_FALSE(fit_f.map.torque_known);
+  // Such maps make a vehicle whose yaw torque is unknown, not one that cannot yaw.
+  REQUIRE(gust::quad_x(1.0, 0.2, kInertia, fit.map, 11.1).validate().ok());
 }

@@ -1,6 +1,7 @@
 // Tests of gust/model/rotor_map.hpp and rotor_map_io.hpp: the voltage-dependent quadratic
 // maps of paper §II-B, their derivatives (against central differences), the saturating
-// inverse (round trip, near-linear maps, statuses), validation, PWM helpers, serialization.
+// inverse (round trip, near-linear maps, statuses, a command range), validation on the whole
+// or a partial command range, maps without a torque model, PWM helpers, serialization.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include "gust/model/rotor_map.hpp"
 #include "gust/model/rotor_map_io.hpp"
 #include "gust/model/vehicle.hpp"
+#include "mixer_fixtures.hpp"
 
 template struct gust::RotorMap<float>;
 template struct gust::RotorMap<double>;
@@ -288,4 +290,175 @@ TEST_CASE("rotor map text format round trips exactly and rejects malformed input
   REQUIRE(error_of("gust_rotor_map,1\nvoltage_range,1,2\na,1,2,3\nb,1,2,3\nc,1,2,3\n")
               .find("missing record 'd'") != std::string::npos);
   REQUIRE(error_of("gust_rotor_map,1\nwhat,1\n").find("bad.map:2: unknown record 'what'") == 0);
+}
+
+TEMPLATE_TEST_CASE("a map is validated only on the command range it is used on", "[model][rotor_map]", float,
+                   double) {
+  using T = TestType;
+  const gust::RotorMap<T> m = six_s_idle_map<T>();
+  // Decreasing at u = 0 above 24.29 V: invalid on [0, 1]...
+  REQUIRE(m.dthrust_du(T(0), T(25.2)) < T(0));
+  REQUIRE(m.dthrust_du(T(0), T(24.0)) > T(0));
+  const std::string whole = message_of(m.validate());
+  INFO(whole);
+  REQUIRE(whole.find("rotor_map.thrust must be strictly increasing in the command on [0, 1]") == 0);
+  REQUIRE(whole.find("u = 0, V = 25.2") != std::string::npos);
+  // ...and valid on the commands an ESC idling at 1400 µs receives.
+  INFO(message_of(m.validate_on(T(0.4), T(1))));
+  REQUIRE(m.validate_on(T(0.4), T(1)).ok());
+  REQUIRE(m.validate_on(T(0.4), T(0.9)).ok());
+  // Its drag torque is negative at u = 0 above 25 V, also outside [0.4, 1].
+  REQUIRE(m.torque(T(0), T(25.2)) < T(0));
+  REQUIRE(m.validate_torque_on(T(0.4), T(1)).ok());
+  REQUIRE(message_of(m.validate_torque_on(T(0), T(1))).find("rotor_map.torque must be >= 0 on the command range") == 0);
+
+  // The ranged inverse stays on the increasing branch; u = 0.4 ↔ 1400 µs.
+  REQUIRE(gust::pwm_from_command(T(0.4)) == Approx(1400.0));
+  T worst = 0;
+  for (const T V : {T(21.0), T(22.2), T(24.29), T(25.2)}) {
+    for (int k = 0; k <= 600; ++k) {
+      const T u = T(0.4) + T(0.6) * static_cast<T>(k) / T(600);
+      const gust::RotorCommand<T> c = m.command_for_thrust(m.thrust(u, V), V, T(0.4), T(1));
+      REQUIRE(c.status == gust::Status::kOk);
+      worst = std::max(worst, std::abs(c.command - u));
+    }
+    const auto below = m.command_for_thrust(m.thrust(T(0.4), V) - T(0.1), V, T(0.4), T(1));
+    REQUIRE(below.status == gust::Status::kSaturated);
+    REQUIRE(below.command == T(0.4));
+    const auto above = m.command_for_thrust(m.thrust(T(1), V) + T(1), V, T(0.4), T(1));
+    REQUIRE(above.status == gust::Status::kSaturated);
+    REQUIRE(above.command == T(1));
+  }
+  INFO("worst round-trip error " << worst);
+  REQUIRE(worst <= (std::is_same<T, float>::value ? T(2e-5) : T(1e-12)));
+}
+
+TEST_CASE("torque sign is checked on the command range, including the parabola's vertex",
+          "[model][rotor_map]") {
+  auto m = generic_map();
+  // Negative only near idle: a bad extrapolation below u = 0.3.
+  m.c << -0.01, 0.05, 0.0;
+  m.d.setZero();
+  std::string msg = message_of(m.validate());
+  REQUIRE(msg.find("rotor_map.torque must be >= 0 on the command range [0, 1]") == 0);
+  REQUIRE(msg.find("at u = 0,") != std::string::npos);
+  REQUIRE(m.validate_on(0.3, 1.0).ok());
+  // Negative only near full command: fine for a vehicle that never goes above 0.6.
+  m.c << 0.01, 0.02, -0.05;
+  REQUIRE(message_of(m.validate()).find("rotor_map.torque must be >= 0 at full command") == 0);
+  REQUIRE(m.validate_on(0.0, 0.6).ok());
+  // Positive at both ends, negative in between (a convex fit): only the vertex finds it.
+  m.c << 0.01, -0.1, 0.1;
+  REQUIRE(m.torque(0.0, 11.0) > 0.0);
+  REQUIRE(m.torque(1.0, 11.0) > 0.0);
+  msg = message_of(m.validate());
+  REQUIRE(msg.find("rotor_map.torque must be >= 0 on the command range [0, 1]") == 0);
+  REQUIRE(msg.find("at u = 0.5,") != std::string::npos);
+  REQUIRE(m.validate_on(0.0, 0.1).ok());  // roots at 0.113 and 0.887
+  REQUIRE(m.validate_on(0.9, 1.0).ok());
+}
+
+TEST_CASE("hostile maps and ranges: NaN/Inf coefficients, inverted and NaN ranges",
+          "[model][rotor_map]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double bad : {nan, inf, -inf}) {
+    for (int field = 0; field < 4; ++field) {
+      auto m = generic_map();
+      gust::Vec3<double>* v[] = {&m.a, &m.b, &m.c, &m.d};
+      (*v[field])(2) = bad;
+      const std::string msg = message_of(m.validate());
+      INFO(msg);
+      REQUIRE(msg.find(std::string("rotor_map.") + "abcd"[field] + "[2] must be finite") == 0);
+      REQUIRE_FALSE(m.validate_on(0.2, 0.8).ok());
+    }
+    auto m = generic_map();
+    m.voltage_max = bad;
+    REQUIRE_FALSE(m.validate().ok());
+  }
+  const auto m = generic_map();
+  for (const auto& r : {std::make_pair(0.8, 0.2), std::make_pair(0.5, 0.5), std::make_pair(-0.1, 1.0),
+                        std::make_pair(0.0, 1.5), std::make_pair(nan, 1.0), std::make_pair(0.0, nan),
+                        std::make_pair(-inf, inf)}) {
+    const std::string msg = message_of(m.validate_on(r.first, r.second));
+    INFO("range [" << r.first << ", " << r.second << "]: " << msg);
+    REQUIRE(msg.find("rotor_map.command_range must satisfy 0 <= min < max <= 1") == 0);
+  }
+  for (const auto& r : {std::make_pair(0.8, 0.2), std::make_pair(-0.1, 1.0), std::make_pair(0.0, 1.5),
+                        std::make_pair(nan, 1.0), std::make_pair(0.0, nan)}) {
+    const auto c = m.command_for_thrust(1.0, 11.1, r.first, r.second);
+    REQUIRE(c.status == gust::Status::kInvalidArgument);
+    REQUIRE(std::isfinite(c.command));
+    REQUIRE(c.command >= 0.0);
+    REQUIRE(c.command <= 1.0);
+  }
+  const auto c = m.command_for_thrust(nan, 11.1, 0.2, 0.8);
+  REQUIRE(c.status == gust::Status::kNanInput);
+  REQUIRE(c.command == 0.2);
+}
+
+TEMPLATE_TEST_CASE("a map without a torque model says so instead of holding zeros", "[model][rotor_map]",
+                   float, double) {
+  using T = TestType;
+  gust::RotorMap<T> m = generic_map<T>().without_torque();
+  REQUIRE_FALSE(m.torque_known);
+  REQUIRE(m.validate().ok());
+  REQUIRE(std::isnan(m.torque(T(0.5), T(11))));
+  REQUIRE(std::isnan(m.dtorque_du(T(0.5), T(11))));
+  REQUIRE(std::isnan(m.dtorque_dV(T(0.5), T(11))));
+  REQUIRE(m.torque_coefficients(T(11)).array().isNaN().all());
+  T deta = 0;
+  REQUIRE(std::isnan(m.torque_for_thrust(m.thrust(T(0.5), T(11)), T(11), &deta)));
+  REQUIRE(std::isnan(deta));
+  // The thrust side is untouched.
+  REQUIRE(m.thrust(T(0.5), T(11)) == generic_map<T>().thrust(T(0.5), T(11)));
+  REQUIRE(m.command_for_thrust(m.thrust(T(0.5), T(11)), T(11)).status == gust::Status::kOk);
+  // Torque coefficients are ignored, whatever they hold.
+  m.c << T(-1), std::numeric_limits<T>::quiet_NaN(), T(0);
+  REQUIRE(m.validate().ok());
+  REQUIRE(m.validate_torque_on(T(0), T(1)).ok());
+  // A cast keeps the flag.
+  REQUIRE_FALSE(m.template cast<double>().torque_known);
+  REQUIRE(generic_map<T>().template cast<float>().torque_known);
+}
+
+TEST_CASE("rotor map file without a torque model round trips and rejects contradictions",
+          "[model][rotor_map][io]") {
+  const auto m = generic_map().without_torque();
+  std::stringstream ss;
+  gust::write_rotor_map(ss, m);
+  const std::string text = ss.str();
+  REQUIRE(text.find("torque,unknown\n") != std::string::npos);
+  REQUIRE(text.find("\nc,") == std::string::npos);
+  REQUIRE(text.find("\nd,") == std::string::npos);
+  const auto back = gust::read_rotor_map(ss, "mem");
+  REQUIRE_FALSE(back.torque_known);
+  REQUIRE(back.a == m.a);
+  REQUIRE(back.b == m.b);
+  REQUIRE(back.voltage_min == m.voltage_min);
+  REQUIRE(back.voltage_max == m.voltage_max);
+  REQUIRE(back.validate().ok());
+  const std::string cpp = gust::rotor_map_cpp_initializer(m);
+  REQUIRE(cpp.find("map.torque_known = false;") != std::string::npos);
+  REQUIRE(cpp.find("map.c") == std::string::npos);
+  // A map with a torque model still writes c and d and no torque record.
+  std::stringstream with;
+  gust::write_rotor_map(with, generic_map());
+  REQUIRE(with.str().find("torque,") == std::string::npos);
+  REQUIRE(gust::read_rotor_map(with, "mem").torque_known);
+
+  auto error_of = [](const std::string& body) {
+    std::istringstream in("gust_rotor_map,1\nvoltage_range,10,12\na,0,1,1\nb,0,0,0\n" + body);
+    try {
+      gust::read_rotor_map(in, "bad.map");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  REQUIRE(error_of("torque,unknown\nc,0,0,0\n").find("contradicts the torque record 'c'") != std::string::npos);
+  REQUIRE(error_of("torque,maybe\n").find("bad.map:5: expected 'torque,unknown'") == 0);
+  REQUIRE(error_of("torque\n").find("bad.map:5: expected 'torque,unknown'") == 0);
+  REQUIRE(error_of("").find("missing record 'c'") != std::string::npos);
+  REQUIRE(error_of("torque,unknown\n").empty());
 }

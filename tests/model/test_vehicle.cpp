@@ -8,7 +8,9 @@
 #include <limits>
 #include <string>
 
+#include "gust/model/mixer.hpp"
 #include "gust/model/vehicle.hpp"
+#include "mixer_fixtures.hpp"
 
 template struct gust::VehicleParams<float, 4>;
 template struct gust::VehicleParams<double, 4>;
@@ -169,4 +171,68 @@ TEST_CASE("vehicle parameters in float", "[model][vehicle][float]") {
   const auto pd = gust::hummingbird_700g<double>().cast<float>();
   REQUIRE(pd.validate().ok());
   REQUIRE(pf.allocation_matrix().isApprox(pd.allocation_matrix(), 1e-5f));
+}
+
+TEMPLATE_TEST_CASE("a 6S map that decreases below idle is accepted by a vehicle idling at u = 0.4",
+                   "[model][vehicle][regression]", float, double) {
+  // Issue 11: validate() required df/du > 0 at u = 0 for every voltage of the map, so this
+  // map (df/du < 0 at u = 0 above 24.29 V) was rejected although the ESC never sees u < 0.4.
+  using T = TestType;
+  gust::VehicleParams<T, 4> p = six_s_quad<T>();
+  INFO(p.validate().message());
+  REQUIRE(p.validate().ok());
+  const gust::Mixer<T, 4> mixer(p);
+  REQUIRE(mixer.configured());
+  // The mixer works up to the top of the map's voltage range (no clamping of voltage_max needed).
+  for (const T V : {T(21.0), T(22.2), T(24.29), T(25.2)}) {
+    const gust::Vec4<T> hover(p.weight(), T(0.1), T(-0.2), T(0.05));
+    gust::AllocationResult<T, 4> a;
+    REQUIRE(mixer.allocate(hover, V, a) == gust::Status::kOk);
+    REQUIRE((a.command.array() >= T(0.4)).all());
+    const T tol = std::is_same<T, float>::value ? T(1e-3) : T(1e-9);
+    REQUIRE((a.wrench - hover).cwiseAbs().maxCoeff() <= tol * hover(0));
+  }
+  // The same map with the mixer free to go down to u = 0 is still rejected, naming the corner.
+  p.command_min = T(0);
+  const std::string msg(p.validate().message());
+  REQUIRE(msg.find("vehicle.rotor_map[0].thrust must be strictly increasing in the command on [0, 1]") == 0);
+  REQUIRE(msg.find("u = 0, V = 25.2") != std::string::npos);
+}
+
+TEST_CASE("vehicle validates its command limits before the maps, and maps on its range", "[model][vehicle]") {
+  auto p = six_s_quad();
+  p.command_min = 0.9;
+  p.command_max = 0.4;
+  REQUIRE(contains(message_of(p), "vehicle.command_min must be < vehicle.command_max"));
+  p.command_min = std::numeric_limits<double>::quiet_NaN();
+  REQUIRE(contains(message_of(p), "vehicle.command_min must be in [0, 1]"));
+  // The torque sign is checked on the range too: negative at u = 0 above 25 V.
+  p = six_s_quad();
+  p.command_min = 0.0;
+  for (auto& m : p.rotor_map) {  // thrust increasing everywhere, torque unchanged
+    m.a(1) = 1.0;
+    m.b(1) = 0.0;
+  }
+  REQUIRE(contains(message_of(p), "vehicle.rotor_map[0].torque must be >= 0 on the command range [0, 1]"));
+  p.command_min = 0.4;
+  REQUIRE(p.validate().ok());
+}
+
+TEST_CASE("vehicle without a torque model: spin-balance row, all rotors or none", "[model][vehicle]") {
+  auto p = thrust_only_quad_x();
+  INFO(p.validate().message());
+  REQUIRE(p.validate().ok());
+  REQUIRE_FALSE(p.yaw_torque_known());
+  const Eigen::Matrix4d A = p.allocation_matrix();
+  for (int i = 0; i < 4; ++i)
+    REQUIRE(A(3, i) == gust::reaction_torque_sign(p.rotor_spin[static_cast<std::size_t>(i)]));
+  REQUIRE(A.topRows<3>() == nonlinear_quad_x().allocation_matrix().topRows<3>());
+
+  auto mixed = nonlinear_quad_x();
+  mixed.rotor_map[2] = mixed.rotor_map[2].without_torque();
+  REQUIRE(contains(message_of(mixed), "vehicle.rotor_map[2] torque_known must match rotor_map[0]"));
+
+  // Without yaw torque, rotors that all spin the same way still leave no yaw balance to hold.
+  p.rotor_spin.fill(gust::RotorSpin::kCw);
+  REQUIRE(contains(message_of(p), "vehicle.allocation_matrix must have full rank 4"));
 }

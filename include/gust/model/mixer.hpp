@@ -42,12 +42,15 @@ struct MixerOptions {
 };
 
 /// Forward mixing result. Wrench layout: [T, η_x, η_y, η_z] (N, N·m; body FLU).
+/// Without a drag-torque model (RotorMap::torque_known false) the yaw torque is unknown:
+/// `yaw_torque_known` is false, torque_Nm and wrench(3) are NaN, and wrench.head<3>() is exact.
 template <typename Scalar, int N>
 struct MixResult {
   Vec<Scalar, N> thrust_N = Vec<Scalar, N>::Zero();   ///< f_i.
   Vec<Scalar, N> torque_Nm = Vec<Scalar, N>::Zero();  ///< η_i (drag torque magnitudes).
   Vec4<Scalar> wrench = Vec4<Scalar>::Zero();
   Status status = Status::kOk;  ///< kOk, kSaturated (commands clipped) or kNanInput (all zero).
+  bool yaw_torque_known = true;  ///< False: wrench(3) and torque_Nm are NaN (no torque model).
 };
 
 /// Allocation result: the commands and what they achieve.
@@ -61,6 +64,9 @@ struct AllocationResult {
   Scalar yaw_scale = Scalar(1);         ///< α: fraction of the yaw torque kept (linear model).
   bool thrust_adjusted = false;         ///< The collective thrust was moved (priority 2 or 3).
   int iterations = 0;
+  /// False without a torque model: the yaw request was not allocated (yaw_scale 0 if it was
+  /// non-zero), the spin balance Σ σ_i f_i was held at 0 instead, and wrench(3) is NaN.
+  bool yaw_torque_known = true;
 };
 
 template <typename Scalar = double, int N = 4>
@@ -89,6 +95,7 @@ class Mixer {
       y_(i) = params_.rotor_position_B(1, i);
       sigma_(i) = Scalar(reaction_torque_sign(params_.rotor_spin[static_cast<std::size_t>(i)]));
     }
+    yaw_torque_known_ = params_.yaw_torque_known();
     A_hover_ = params_.allocation_matrix();
     if constexpr (N > 4) {
       // Orthonormal basis of the null space of the hover allocation matrix: the last N − 4
@@ -107,18 +114,24 @@ class Mixer {
   Validation validation() const { return validate(params_, options_); }
   const Params& params() const noexcept { return params_; }
   const MixerOptions<Scalar>& options() const noexcept { return options_; }
-  /// Allocation matrix linearized at hover and nominal voltage, and its pseudo-inverse.
+  /// False when the rotors have no drag-torque model (see MixResult and allocate()).
+  bool yaw_torque_known() const noexcept { return yaw_torque_known_; }
+  /// Allocation matrix linearized at hover and nominal voltage (VehicleParams::allocation_matrix:
+  /// its last row is the spin balance without a torque model), and its pseudo-inverse.
   const Mat<Scalar, 4, N>& allocation_matrix() const noexcept { return A_hover_; }
   const Mat<Scalar, N, 4>& allocation_pseudo_inverse() const noexcept { return B_hover_; }
 
   /// Forward: commands (normalized) at battery voltage V → rotor thrusts, torques and the
-  /// wrench. Commands outside [command_min, command_max] are clipped (kSaturated).
+  /// wrench. Commands outside [command_min, command_max] are clipped (kSaturated). Without a
+  /// torque model the torques and wrench(3) are NaN and out.yaw_torque_known is false.
   Status mix(const VecN& command, Scalar voltage, Mix& out) const noexcept {
     if (!configured_ || !all_finite(command) || !is_finite(voltage)) {
       out = Mix{};
       out.status = configured_ ? Status::kNanInput : Status::kInvalidConfig;
+      out.yaw_torque_known = yaw_torque_known_;
       return out.status;
     }
+    out.yaw_torque_known = yaw_torque_known_;
     Status status = Status::kOk;
     for (int i = 0; i < N; ++i) {
       Scalar u = command(i);
@@ -142,7 +155,8 @@ class Mixer {
     return mix(u, voltage, out);
   }
 
-  /// ∂wrench/∂command (4 × N) at `command`, V; columns of clipped commands are zero.
+  /// ∂wrench/∂command (4 × N) at `command`, V; columns of clipped commands are zero; the yaw
+  /// row is NaN without a torque model.
   Status wrench_jacobian(const VecN& command, Scalar voltage,
                          Mat<Scalar, 4, N>& J_w_u) const noexcept {
     if (!configured_ || !all_finite(command) || !is_finite(voltage)) {
@@ -164,6 +178,7 @@ class Mixer {
       J_w_u(2, i) = -x_(i) * df;
       J_w_u(3, i) = sigma_(i) * m.dtorque_du(u, voltage);
     }
+    if (!yaw_torque_known_) J_w_u.row(3).setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     return status;
   }
 
@@ -171,8 +186,14 @@ class Mixer {
   /// exact equations (the yaw row is re-linearized at every iterate: η is nonlinear in f), with
   /// the saturation priority of detail/allocation_priority.hpp. On kNanInput the commands are
   /// command_min and the rest zero.
+  ///
+  /// Without a torque model (yaw_torque_known() false) the yaw torque cannot be allocated: the
+  /// last row is the spin balance Σ σ_i f_i, held at 0 (no yaw torque if the drag torque is
+  /// proportional to thrust with one constant for all rotors); T, η_x, η_y are allocated as
+  /// usual. A non-zero desired yaw is dropped: yaw_scale 0 and status kSaturated.
   Status allocate(const Wrench& desired, Scalar voltage, Allocation& out) const noexcept {
     out = Allocation{};
+    out.yaw_torque_known = yaw_torque_known_;
     if (!configured_ || !all_finite(desired) || !is_finite(voltage)) {
       out.command.setConstant(configured_ ? params_.command_min : Scalar(0));
       out.status = configured_ ? Status::kNanInput : Status::kInvalidConfig;
@@ -187,6 +208,8 @@ class Mixer {
     const Scalar f_scale = std::max(hi.cwiseAbs().maxCoeff(), lo.cwiseAbs().maxCoeff());
     const Scalar tol_f = options_.tolerance * f_scale;
     const Scalar T = desired(0);
+    const Scalar yaw_request = yaw_torque_known_ ? desired(3) : Scalar(0);
+    const Scalar u_lo = params_.command_min, u_hi = params_.command_max;
 
     VecN f = VecN::Constant(T / Scalar(N)).cwiseMax(lo).cwiseMin(hi);
     Mat<Scalar, 4, N> A;
@@ -201,13 +224,18 @@ class Mixer {
       // Linearize the yaw row at the current thrusts; F = the exact wrench there.
       Wrench F;
       F(3) = Scalar(0);
-      for (int i = 0; i < N; ++i) {
-        const RotorMap<Scalar>& m = params_.rotor_map[static_cast<std::size_t>(i)];
-        const Scalar u = m.command_for_thrust(f(i), voltage).command;
-        const Scalar df = m.dthrust_du(u, voltage);
-        const Scalar kappa = df > Scalar(0) ? m.dtorque_du(u, voltage) / df : Scalar(0);
-        A(3, i) = sigma_(i) * kappa;
-        F(3) += sigma_(i) * m.torque(u, voltage);
+      if (yaw_torque_known_) {
+        for (int i = 0; i < N; ++i) {
+          const RotorMap<Scalar>& m = params_.rotor_map[static_cast<std::size_t>(i)];
+          const Scalar u = m.command_for_thrust(f(i), voltage, u_lo, u_hi).command;
+          const Scalar df = m.dthrust_du(u, voltage);
+          const Scalar kappa = df > Scalar(0) ? m.dtorque_du(u, voltage) / df : Scalar(0);
+          A(3, i) = sigma_(i) * kappa;
+          F(3) += sigma_(i) * m.torque(u, voltage);
+        }
+      } else {
+        A.row(3) = sigma_.transpose();
+        F(3) = sigma_.dot(f);
       }
       F.template head<3>().noalias() = A.template topRows<3>() * f;
       // Newton step on [F(f) = w; Z f = 0] (Z: null-space basis of the hover allocation, for
@@ -225,7 +253,7 @@ class Mixer {
       }
       const VecN c = B.col(0);
       const VecN r = B.col(1) * desired(1) + B.col(2) * desired(2);
-      const VecN yaw = B.col(3) * desired(3);
+      const VecN yaw = B.col(3) * yaw_request;
       step = detail::prioritize<Scalar, N>(c, r, yaw, o, lo, hi, T, tol_f);
       const VecN f_new = (c * step.thrust + step.beta * r + step.alpha * yaw + o).cwiseMax(lo).cwiseMin(hi);
       const Scalar delta = (f_new - f).cwiseAbs().maxCoeff();
@@ -237,7 +265,7 @@ class Mixer {
     }
     for (int i = 0; i < N; ++i)
       out.command(i) = params_.rotor_map[static_cast<std::size_t>(i)]
-                           .command_for_thrust(f(i), voltage)
+                           .command_for_thrust(f(i), voltage, u_lo, u_hi)
                            .command;
     out.command = out.command.cwiseMax(params_.command_min).cwiseMin(params_.command_max);
     Mix mixed;
@@ -245,9 +273,9 @@ class Mixer {
     out.thrust_N = mixed.thrust_N;
     out.wrench = mixed.wrench;
     out.roll_pitch_scale = step.beta;
-    out.yaw_scale = step.alpha;
+    out.yaw_scale = yaw_torque_known_ || desired(3) == Scalar(0) ? step.alpha : Scalar(0);
     out.thrust_adjusted = std::abs(step.thrust - T) > tol_f;
-    const bool degraded = step.beta < Scalar(1) || step.alpha < Scalar(1) || out.thrust_adjusted;
+    const bool degraded = step.beta < Scalar(1) || out.yaw_scale < Scalar(1) || out.thrust_adjusted;
     out.status = degraded ? Status::kSaturated : Status::kOk;
     if (!converged) out.status = worst(out.status, Status::kMaxIter);
     return out.status;
@@ -271,6 +299,7 @@ class Mixer {
   Params params_;
   MixerOptions<Scalar> options_;
   bool configured_ = false;
+  bool yaw_torque_known_ = true;
   VecN x_ = VecN::Zero();
   VecN y_ = VecN::Zero();
   VecN sigma_ = VecN::Zero();

@@ -38,12 +38,15 @@ enum class VoltageTerms : std::uint8_t {
 struct CalibrationOptions {
   bool steady_state = false;            ///< Fit plateau averages instead of every sample.
   SteadyStateOptions steady_state_options;
-  double command_min = 0.0;             ///< Samples with a command outside [min, max] are not used.
+  /// The commands the map will be used on (a vehicle's [command_min, command_max]): samples
+  /// outside are not used, and the thrust is constrained monotone and the torque checked
+  /// non-negative on this range only (RotorMap::validate_on).
+  double command_min = 0.0;
   double command_max = 1.0;
-  bool fit_torque = true;               ///< Fit η when enough samples carry a torque.
+  bool fit_torque = true;               ///< Fit η when enough samples carry a torque; else no torque model.
   VoltageTerms voltage_terms = VoltageTerms::kAuto;
   double min_relative_voltage_spread = 0.005;  ///< kAuto: (V_max − V_min) / V_mean needed.
-  bool monotonic = true;                ///< Constrain the thrust fit to pass validate().
+  bool monotonic = true;                ///< Constrain the thrust fit to pass validate_on(command range).
   double min_slope_fraction = 0.01;     ///< Minimum df/du at the corners, as a fraction of the
                                         ///< measured thrust span (per unit command).
 
@@ -54,7 +57,8 @@ struct CalibrationOptions {
         .in_range("command_max", command_max, 0.0, 1.0)
         .less("command_min", command_min, "command_max", command_max)
         .non_negative("min_relative_voltage_spread", min_relative_voltage_spread)
-        .positive("min_slope_fraction", min_slope_fraction);
+        .positive("min_slope_fraction", min_slope_fraction)
+        .in_range("min_slope_fraction", min_slope_fraction, 0.0, 1.0);
     return v;
   }
 };
@@ -64,7 +68,15 @@ struct RotorFit {
   RotorMap<Scalar> map;
   FitStatistics thrust;
   FitStatistics torque;              ///< n = 0 when the torque was not fitted.
-  bool torque_fitted = false;
+  bool torque_fitted = false;        ///< A torque regression ran (fit_torque and enough samples).
+  /// The fitted torque is negative somewhere on the command range × the measured voltages (a
+  /// bad extrapolation, or a torque near the load cell's noise): the map has no torque model
+  /// (map.torque_known false), the rejected coefficients are in fitted_c / fitted_d and
+  /// torque_rejection says where it went negative. Fit a narrower command range or no torque.
+  bool torque_rejected = false;
+  std::string torque_rejection;
+  Eigen::Vector3d fitted_c = Eigen::Vector3d::Zero();
+  Eigen::Vector3d fitted_d = Eigen::Vector3d::Zero();
   bool voltage_terms_fitted = false;
   /// Covariance of [a0 b0 a1 b1 a2 b2] (and of [c0 d0 ...]) of the unconstrained fit;
   /// rows/columns of unfitted voltage terms are zero.
@@ -82,7 +94,9 @@ struct RotorFit {
 /// Fits thrust (and torque) maps to `samples`. Throws std::invalid_argument for bad options
 /// and std::runtime_error when the data cannot determine the map (too few samples, a single
 /// command, no plateau in a steady-state fit, ...). The map's voltage range is the measured
-/// one; check `fit.map.validate()` before using the result (the torque is not constrained).
+/// one; check `fit.map.validate_on(options.command_min, options.command_max)` before using the
+/// result (with monotonic = false the thrust is not constrained). Without torque data, or with
+/// a torque that goes negative on the range (torque_rejected), the map has no torque model.
 template <typename Scalar = double>
 RotorFit<Scalar> fit_rotor_map(const std::vector<RotorSample>& samples,
                                const CalibrationOptions& options = {}) {
@@ -178,11 +192,12 @@ RotorFit<Scalar> fit_rotor_map(const std::vector<RotorSample>& samples,
   const double v_scale = with_v ? std::max(0.5 * (v_max - v_min), 1e-9) : 1.0;
   const double v_center = with_v ? 0.5 * (v_max + v_min) : 0.0;
 
-  // Monotonicity constraints at the corners of [0, 1] × [V_min, V_max].
+  // Monotonicity constraints at the corners of [command_min, command_max] × [V_min, V_max].
   fit.min_slope = options.min_slope_fraction * std::max(f_max - f_min, 1e-12);
   Eigen::MatrixXd G(0, with_v ? 6 : 3);
   Eigen::VectorXd h(0);
-  if (options.monotonic) detail::corner_slope_constraints(with_v, fit.min_slope, G, h);
+  if (options.monotonic)
+    detail::corner_slope_constraints(with_v, fit.min_slope, options.command_min, options.command_max, G, h);
 
   std::vector<detail::LsqPoint> pts;
   pts.reserve(used.size());
@@ -194,8 +209,8 @@ RotorFit<Scalar> fit_rotor_map(const std::vector<RotorSample>& samples,
   fit.voltage_terms_fitted = with_v;
   if (th.active > 0) {
     std::ostringstream os;
-    os << "monotonicity constraint active at " << th.active
-       << " corner(s) of [0, 1] x [V_min, V_max]: the unconstrained fit was not increasing";
+    os << "monotonicity constraint active at " << th.active << " corner(s) of [" << options.command_min << ", "
+       << options.command_max << "] x [V_min, V_max]: the unconstrained fit was not increasing";
     fit.notes.push_back(os.str());
   }
 
@@ -224,9 +239,20 @@ RotorFit<Scalar> fit_rotor_map(const std::vector<RotorSample>& samples,
     fit.torque = tr.stats;
     fit.torque_covariance = tr.cov;
     fit.torque_fitted = true;
-  } else if (options.fit_torque) {
-    fit.notes.push_back("torque not fitted: fewer than " + std::to_string(need) +
-                        " samples with a torque; c = d = 0");
+    fit.fitted_c = map.c;
+    fit.fitted_d = map.d;
+    const Validation tv = map.validate_torque_on(options.command_min, options.command_max);
+    if (!tv.ok()) {
+      fit.torque_rejected = true;
+      fit.torque_rejection = std::string(tv.message());
+      map = map.without_torque();
+      fit.notes.push_back("torque model disabled: " + fit.torque_rejection);
+    }
+  } else {
+    map = map.without_torque();
+    fit.notes.push_back(options.fit_torque ? "torque not fitted: fewer than " + std::to_string(need) +
+                                                 " samples with a torque; no torque model"
+                                           : std::string("torque not fitted (option): no torque model"));
   }
   fit.map = map.template cast<Scalar>();
   return fit;

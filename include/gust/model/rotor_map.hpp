@@ -9,8 +9,11 @@
 // u ∈ [0, 1] is the normalized ESC command (PWM 1000–2000 µs ↦ 0–1 by default). The map is
 // defined on the domain [0, 1] × [voltage_min, voltage_max]: every evaluation clamps u and V
 // into it, so nothing is ever extrapolated (an ESC clips its command; outside the calibrated
-// voltage range the map is held at the nearest validated voltage, where validate() guarantees
-// monotonicity). Derivatives are those of the clamped map (zero outside the domain).
+// voltage range the map is held at the nearest validated voltage). Derivatives are those of
+// the clamped map (zero outside the domain). A map need only be monotone on the commands it
+// is used on: `validate_on(u_lo, u_hi)` checks that range (a vehicle passes its
+// [command_min, command_max]), `validate()` the whole [0, 1]. The drag torque may be unknown
+// (`torque_known = false`): the torque accessors then return NaN.
 #pragma once
 
 #include <cmath>
@@ -72,15 +75,36 @@ struct RotorMap {
   Vec3<Scalar> d = Vec3<Scalar>::Zero();  ///< Drag torque, per volt [N·m/V].
   Scalar voltage_min = Scalar(0);         ///< Lowest voltage the map is valid for [V].
   Scalar voltage_max = Scalar(0);         ///< Highest voltage the map is valid for [V].
+  /// False: the propeller drag torque is unknown (no torque model; c and d are ignored and
+  /// may hold anything finite or not). Then torque(), dtorque_du(), dtorque_dV(),
+  /// torque_coefficients() and torque_for_thrust() return NaN, validation skips the torque,
+  /// and a vehicle's mixer reports its yaw torque as unknown (gust/model/mixer.hpp).
+  bool torque_known = true;
 
-  /// Checks: finite coefficients; 0 < voltage_min <= voltage_max; thrust strictly increasing
-  /// in u on [0, 1] for every V in the range; thrust at u = 1 positive and drag torque at u = 1
-  /// non-negative over the range. df/du = (a1 + b1 V) + 2 (a2 + b2 V) u is bilinear in (u, V),
-  /// so its minimum over the rectangle is at a corner: checking the four corners is exact.
-  /// `prefix` names the map in the messages (e.g. "rotor_map[2]" inside a vehicle).
+  /// This map with the drag torque marked unknown (c = d = 0, torque_known = false).
+  RotorMap without_torque() const {
+    RotorMap m = *this;
+    m.c.setZero();
+    m.d.setZero();
+    m.torque_known = false;
+    return m;
+  }
+
+  /// validate_on(0, 1): the map as used on the whole command range.
   Validation validate(std::string_view prefix = "rotor_map", int index = -1) const {
+    return validate_on(Scalar(0), Scalar(1), prefix, index);
+  }
+
+  /// Checks, for a map used on commands [u_lo, u_hi] ⊆ [0, 1]: finite coefficients (c, d only
+  /// with a torque model); 0 < voltage_min <= voltage_max; thrust strictly increasing in u on
+  /// [u_lo, u_hi] × [V_min, V_max], and > 0 at u_hi; drag torque (when known) >= 0 on the same
+  /// rectangle. df/du = (a1 + b1 V) + 2 (a2 + b2 V) u is bilinear in (u, V), so its minimum over
+  /// the rectangle is at a corner: the four corners are exact. η is linear in V and quadratic
+  /// in u: its minimum is at V_min or V_max, at u_lo, u_hi or the vertex of the parabola.
+  /// `prefix` names the map in the messages (e.g. "rotor_map[2]" inside a vehicle).
+  Validation validate_on(Scalar u_lo, Scalar u_hi, std::string_view prefix = "rotor_map", int index = -1) const {
     Validation v = index >= 0 ? Validation(prefix, index) : Validation(prefix);
-    v.all_finite("a", a).all_finite("b", b).all_finite("c", c).all_finite("d", d);
+    v.all_finite("a", a).all_finite("b", b);
     v.positive("voltage_min", static_cast<double>(voltage_min))
         .finite("voltage_max", static_cast<double>(voltage_max));
     if (!v) return v;
@@ -88,23 +112,52 @@ struct RotorMap {
       v.fail("voltage_max") << "must be >= voltage_min (got " << voltage_max << " < " << voltage_min << ")";
       return v;
     }
+    if (!(u_lo >= Scalar(0) && u_lo < u_hi && u_hi <= Scalar(1))) {
+      v.fail("command_range") << "must satisfy 0 <= min < max <= 1 (got [" << u_lo << ", " << u_hi << "])";
+      return v;
+    }
     for (const Scalar V : {voltage_min, voltage_max}) {
-      for (const Scalar u : {Scalar(0), Scalar(1)}) {
+      for (const Scalar u : {u_lo, u_hi}) {
         const Scalar slope = slope_at(thrust_coefficients(V), u);
         if (!(slope > Scalar(0))) {
-          v.fail("thrust") << "must be strictly increasing in the command on [0, 1] (dthrust/du = " << slope
-                           << " at u = " << u << ", V = " << V << ")";
+          v.fail("thrust") << "must be strictly increasing in the command on [" << u_lo << ", " << u_hi
+                           << "] (dthrust/du = " << slope << " at u = " << u << ", V = " << V << ")";
           return v;
         }
       }
-      if (!(max_thrust(V) > Scalar(0))) {
-        v.fail("thrust") << "must be > 0 at full command (got " << max_thrust(V) << " N at V = " << V << ")";
+      if (!(thrust(u_hi, V) > Scalar(0))) {
+        v.fail("thrust") << "must be > 0 at full command (got " << thrust(u_hi, V) << " N at u = " << u_hi
+                         << ", V = " << V << ")";
         return v;
       }
-      if (!(torque(Scalar(1), V) >= Scalar(0))) {
-        v.fail("torque") << "must be >= 0 at full command (got " << torque(Scalar(1), V) << " N·m at V = " << V
-                         << ")";
+    }
+    v.merge(validate_torque_on(u_lo, u_hi, "", -1));
+    return v;
+  }
+
+  /// The drag-torque part of validate_on (nothing to check without a torque model): finite
+  /// c, d and η >= 0 on [u_lo, u_hi] × [V_min, V_max]. Assumes a valid voltage and command range.
+  Validation validate_torque_on(Scalar u_lo, Scalar u_hi, std::string_view prefix = "rotor_map",
+                                int index = -1) const {
+    Validation v = index >= 0 ? Validation(prefix, index) : Validation(prefix);
+    if (!torque_known) return v;
+    v.all_finite("c", c).all_finite("d", d);
+    if (!v) return v;
+    for (const Scalar V : {voltage_min, voltage_max}) {
+      if (!(torque(u_hi, V) >= Scalar(0))) {
+        v.fail("torque") << "must be >= 0 at full command (got " << torque(u_hi, V) << " N·m at u = " << u_hi
+                         << ", V = " << V << ")";
         return v;
+      }
+      const Vec3<Scalar> q = torque_coefficients(V);
+      Scalar u_min = u_lo;
+      if (q(2) > Scalar(0)) u_min = clamp(-q(1) / (Scalar(2) * q(2)), u_lo, u_hi);  // vertex
+      for (const Scalar u : {u_lo, u_min}) {
+        if (!(torque(u, V) >= Scalar(0))) {
+          v.fail("torque") << "must be >= 0 on the command range [" << u_lo << ", " << u_hi << "] (got "
+                           << torque(u, V) << " N·m at u = " << u << ", V = " << V << ")";
+          return v;
+        }
       }
     }
     return v;
@@ -124,14 +177,16 @@ struct RotorMap {
   Vec3<Scalar> thrust_coefficients(Scalar voltage) const noexcept {
     return a + b * clamp_voltage(voltage);
   }
-  /// Polynomial coefficients in u of the drag torque at (clamped) voltage V.
+  /// Polynomial coefficients in u of the drag torque at (clamped) voltage V (NaN when unknown).
   Vec3<Scalar> torque_coefficients(Scalar voltage) const noexcept {
+    if (!torque_known) return Vec3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     return c + d * clamp_voltage(voltage);
   }
 
   Scalar thrust(Scalar command, Scalar voltage) const noexcept {
     return horner(thrust_coefficients(voltage), clamp_command(command));
   }
+  /// Drag torque magnitude [N·m]; NaN when the torque is unknown.
   Scalar torque(Scalar command, Scalar voltage) const noexcept {
     return horner(torque_coefficients(voltage), clamp_command(command));
   }
@@ -143,6 +198,7 @@ struct RotorMap {
     return slope_at(thrust_coefficients(voltage), command);
   }
   Scalar dtorque_du(Scalar command, Scalar voltage) const noexcept {
+    if (!torque_known) return std::numeric_limits<Scalar>::quiet_NaN();
     if (!(command >= Scalar(0) && command <= Scalar(1))) return Scalar(0);
     return slope_at(torque_coefficients(voltage), command);
   }
@@ -151,48 +207,70 @@ struct RotorMap {
     return horner(b, clamp_command(command));
   }
   Scalar dtorque_dV(Scalar command, Scalar voltage) const noexcept {
+    if (!torque_known) return std::numeric_limits<Scalar>::quiet_NaN();
     if (!in_voltage_range(voltage)) return Scalar(0);
     return horner(d, clamp_command(command));
   }
 
-  /// Inverse map: the command giving thrust `thrust_N` at voltage V. Clipped to [0, 1] with
-  /// kSaturated when the thrust is outside [f(0, V), f(1, V)]; kNanInput (command 0) for a
-  /// NaN/Inf input. Requires a valid map (validate()); the output is never NaN.
-  ///
-  /// Root of p2 u² + p1 u + (p0 − f) = 0 on the increasing branch. Written as
-  /// u = 2 (f − p0) / (p1 + sqrt(p1² − 4 p2 (p0 − f))), which has no cancellation (p1 > 0
-  /// because the map increases at u = 0) and stays exact as p2 → 0 (near-linear maps),
-  /// where the textbook (−p1 + sqrt(...)) / (2 p2) loses every digit. One Newton step polishes.
+  /// Inverse map: the command giving thrust `thrust_N` at voltage V, for a map valid on
+  /// [0, 1] (validate()). See the ranged overload.
   RotorCommand<Scalar> command_for_thrust(Scalar thrust_N, Scalar voltage) const noexcept {
+    return command_for_thrust(thrust_N, voltage, Scalar(0), Scalar(1));
+  }
+
+  /// Inverse map on commands [u_lo, u_hi], where a valid map (validate_on(u_lo, u_hi)) is
+  /// increasing: clipped to the range with kSaturated when the thrust is outside
+  /// [f(u_lo, V), f(u_hi, V)]; kNanInput (command u_lo) for a NaN/Inf thrust or voltage;
+  /// kInvalidArgument (command u_lo, or 0) for a range outside 0 <= u_lo <= u_hi <= 1. The
+  /// output is never NaN.
+  ///
+  /// With q_j the coefficients of f about u_lo (q0 = f(u_lo), q1 = df/du(u_lo) > 0, q2 = p2),
+  /// the root on the increasing branch is u_lo + δ, δ = 2 (f − q0) / (q1 + sqrt(q1² + 4 q2 (f − q0))):
+  /// no cancellation (q1 > 0, f − q0 > 0), and exact as q2 → 0 (near-linear maps), where the
+  /// textbook (−q1 + sqrt(...)) / (2 q2) loses every digit. One Newton step polishes.
+  RotorCommand<Scalar> command_for_thrust(Scalar thrust_N, Scalar voltage, Scalar u_lo,
+                                          Scalar u_hi) const noexcept {
     using std::sqrt;
-    if (!is_finite(thrust_N) || !is_finite(voltage)) return {Scalar(0), Status::kNanInput};
+    if (!(u_lo >= Scalar(0) && u_lo <= u_hi && u_hi <= Scalar(1)))
+      return {u_lo >= Scalar(0) && u_lo <= Scalar(1) ? u_lo : Scalar(0), Status::kInvalidArgument};
+    if (!is_finite(thrust_N) || !is_finite(voltage)) return {u_lo, Status::kNanInput};
     const Vec3<Scalar> p = thrust_coefficients(voltage);
-    const Scalar f_lo = horner(p, Scalar(0));  // the forward map's own rounding, so that
-    const Scalar f_hi = horner(p, Scalar(1));  // thrust(1, V) inverts to 1 with kOk
-    if (!(thrust_N > f_lo)) return {Scalar(0), thrust_N < f_lo ? Status::kSaturated : Status::kOk};
-    if (!(thrust_N < f_hi)) return {Scalar(1), thrust_N > f_hi ? Status::kSaturated : Status::kOk};
-    const Scalar rhs = thrust_N - p(0);  // > 0
-    Scalar disc = p(1) * p(1) + Scalar(4) * p(2) * rhs;
+    const Scalar f_lo = horner(p, u_lo);  // the forward map's own rounding, so that
+    const Scalar f_hi = horner(p, u_hi);  // thrust(u_hi, V) inverts to u_hi with kOk
+    if (!(thrust_N > f_lo)) return {u_lo, thrust_N < f_lo ? Status::kSaturated : Status::kOk};
+    if (!(thrust_N < f_hi)) return {u_hi, thrust_N > f_hi ? Status::kSaturated : Status::kOk};
+    const Scalar q1 = slope_at(p, u_lo);
+    const Scalar rhs = thrust_N - f_lo;  // > 0
+    Scalar disc = q1 * q1 + Scalar(4) * p(2) * rhs;
     if (disc < Scalar(0)) disc = Scalar(0);
-    const Scalar denom = p(1) + sqrt(disc);
-    Scalar u = denom > Scalar(0) ? Scalar(2) * rhs / denom : bisect(p, thrust_N);
-    if (!is_finite(u)) u = bisect(p, thrust_N);
+    const Scalar denom = q1 + sqrt(disc);
+    Scalar u = denom > Scalar(0) ? u_lo + Scalar(2) * rhs / denom : bisect(p, thrust_N, u_lo, u_hi);
+    if (!is_finite(u)) u = bisect(p, thrust_N, u_lo, u_hi);
     const Scalar slope = slope_at(p, u);
     if (slope > Scalar(0)) u -= (horner(p, u) - thrust_N) / slope;
-    return {clamp_command(u), Status::kOk};
+    return {clamp(u, u_lo, u_hi), Status::kOk};
   }
 
   /// Drag torque produced when the rotor delivers thrust `thrust_N` at voltage V (through the
-  /// inverse map), and optionally dη/df there (0 where the command saturates). Used by the
-  /// mixer, whose yaw torque is a nonlinear function of the rotor thrusts.
+  /// inverse map on [0, 1]), and optionally dη/df there (0 where the command saturates). Used
+  /// by the mixer, whose yaw torque is a nonlinear function of the rotor thrusts. NaN (and
+  /// dη/df NaN) when the torque is unknown.
   Scalar torque_for_thrust(Scalar thrust_N, Scalar voltage,
                            Scalar* dtorque_dthrust = nullptr) const noexcept {
-    const RotorCommand<Scalar> cmd = command_for_thrust(thrust_N, voltage);
+    return torque_for_thrust(thrust_N, voltage, Scalar(0), Scalar(1), dtorque_dthrust);
+  }
+
+  /// The same through the inverse map on commands [u_lo, u_hi].
+  Scalar torque_for_thrust(Scalar thrust_N, Scalar voltage, Scalar u_lo, Scalar u_hi,
+                           Scalar* dtorque_dthrust = nullptr) const noexcept {
+    const RotorCommand<Scalar> cmd = command_for_thrust(thrust_N, voltage, u_lo, u_hi);
     if (dtorque_dthrust != nullptr) {
       const Scalar slope = slope_at(thrust_coefficients(voltage), cmd.command);
       const bool inside = cmd.status == Status::kOk && slope > Scalar(0);
-      *dtorque_dthrust =
-          inside ? slope_at(torque_coefficients(voltage), cmd.command) / slope : Scalar(0);
+      if (!torque_known)
+        *dtorque_dthrust = std::numeric_limits<Scalar>::quiet_NaN();
+      else
+        *dtorque_dthrust = inside ? slope_at(torque_coefficients(voltage), cmd.command) / slope : Scalar(0);
     }
     return torque(cmd.command, voltage);
   }
@@ -206,6 +284,7 @@ struct RotorMap {
     m.d = d.template cast<Other>();
     m.voltage_min = static_cast<Other>(voltage_min);
     m.voltage_max = static_cast<Other>(voltage_max);
+    m.torque_known = torque_known;
     return m;
   }
 
@@ -216,9 +295,9 @@ struct RotorMap {
   static Scalar slope_at(const Vec3<Scalar>& p, Scalar u) noexcept {
     return p(1) + Scalar(2) * p(2) * u;
   }
-  // Fallback for maps that were not validated (the closed form needs p1 > 0).
-  static Scalar bisect(const Vec3<Scalar>& p, Scalar thrust_N) noexcept {
-    Scalar lo = Scalar(0), hi = Scalar(1);
+  // Fallback for maps that were not validated (the closed form needs df/du(u_lo) > 0).
+  static Scalar bisect(const Vec3<Scalar>& p, Scalar thrust_N, Scalar u_lo, Scalar u_hi) noexcept {
+    Scalar lo = u_lo, hi = u_hi;
     for (int i = 0; i < std::numeric_limits<Scalar>::digits; ++i) {
       const Scalar mid = Scalar(0.5) * (lo + hi);
       (horner(p, mid) < thrust_N ? lo : hi) = mid;

@@ -10,6 +10,9 @@
 //   b,<b0>,<b1>,<b2>                                                           [N/V]
 //   c,<c0>,<c1>,<c2>                  drag torque η(u,V) = Σ_j (c_j + d_j V) u^j [N·m]
 //   d,<d0>,<d1>,<d2>                                                           [N·m/V]
+// or, instead of c and d, for a map without a torque model (RotorMap::torque_known false):
+//   torque,unknown
+// (a reader that predates it fails on the unknown record rather than reading zeros).
 // Numbers are written with max_digits10 digits, so a write/read round trip is exact.
 #pragma once
 
@@ -45,10 +48,13 @@ void write_rotor_map(std::ostream& out, const RotorMap<Scalar>& map,
       << static_cast<double>(map.voltage_max) << "\n";
   const std::pair<const char*, const Vec3<Scalar>*> rows[] = {
       {"a", &map.a}, {"b", &map.b}, {"c", &map.c}, {"d", &map.d}};
-  for (const auto& row : rows)
+  for (const auto& row : rows) {
+    if (!map.torque_known && (row.second == &map.c || row.second == &map.d)) continue;
     out << row.first << "," << static_cast<double>((*row.second)(0)) << ","
         << static_cast<double>((*row.second)(1)) << "," << static_cast<double>((*row.second)(2))
         << "\n";
+  }
+  if (!map.torque_known) out << "torque,unknown\n";
   out.precision(old_precision);
 }
 
@@ -57,6 +63,7 @@ void write_rotor_map(std::ostream& out, const RotorMap<Scalar>& map,
 inline RotorMap<double> read_rotor_map(std::istream& in, const std::string& source = "<input>") {
   RotorMap<double> map;
   bool seen_magic = false, seen_v = false, seen[4] = {false, false, false, false};
+  bool seen_unknown_torque = false;
   std::string line;
   std::size_t line_no = 0;
   auto fail = [&](const std::string& what) {
@@ -96,6 +103,11 @@ inline RotorMap<double> read_rotor_map(std::istream& in, const std::string& sour
       seen_v = true;
       continue;
     }
+    if (f[0] == "torque") {
+      if (f.size() != 2 || f[1] != "unknown") fail("expected 'torque,unknown'");
+      seen_unknown_torque = true;
+      continue;
+    }
     const char* keys[] = {"a", "b", "c", "d"};
     Vec3<double>* dest[] = {&map.a, &map.b, &map.c, &map.d};
     bool known = false;
@@ -114,8 +126,11 @@ inline RotorMap<double> read_rotor_map(std::istream& in, const std::string& sour
   ++line_no;
   if (!seen_magic) fail("not a gust rotor map (no 'gust_rotor_map,1' record)");
   if (!seen_v) fail("missing record 'voltage_range'");
-  for (int k = 0; k < 4; ++k)
+  if (seen_unknown_torque && (seen[2] || seen[3]))
+    fail("'torque,unknown' contradicts the torque record '" + std::string(seen[2] ? "c" : "d") + "'");
+  for (int k = 0; k < (seen_unknown_torque ? 2 : 4); ++k)
     if (!seen[k]) fail(std::string("missing record '") + "abcd"[k] + "'");
+  map.torque_known = !seen_unknown_torque;
   return map;
 }
 
@@ -127,10 +142,13 @@ std::string rotor_map_cpp_initializer(const RotorMap<Scalar>& map, const std::st
   os << "gust::RotorMap<double> " << name << ";\n";
   const std::pair<const char*, const Vec3<Scalar>*> rows[] = {
       {"a", &map.a}, {"b", &map.b}, {"c", &map.c}, {"d", &map.d}};
-  for (const auto& row : rows)
+  for (const auto& row : rows) {
+    if (!map.torque_known && (row.second == &map.c || row.second == &map.d)) continue;
     os << name << "." << row.first << " << " << static_cast<double>((*row.second)(0)) << ", "
        << static_cast<double>((*row.second)(1)) << ", " << static_cast<double>((*row.second)(2))
        << ";\n";
+  }
+  if (!map.torque_known) os << name << ".torque_known = false;\n";
   os << name << ".voltage_min = " << static_cast<double>(map.voltage_min) << ";\n";
   os << name << ".voltage_max = " << static_cast<double>(map.voltage_max) << ";\n";
   return os.str();

@@ -8,7 +8,8 @@
 // reaction torque on the airframe is η_i along −z_B for RotorSpin::kCcw (spinning
 // counter-clockwise seen from above, angular velocity along +z_B) and along +z_B for kCw.
 // Each rotor has its own RotorMap, so a vehicle with individually calibrated motors is
-// described as easily as one with a shared map (`set_rotor_maps`).
+// described as easily as one with a shared map (`set_rotor_maps`); the maps are validated on
+// the vehicle's [command_min, command_max] only.
 #pragma once
 
 #include <array>
@@ -58,15 +59,26 @@ struct VehicleParams {
 
   Scalar weight() const noexcept { return mass * Scalar(kGravity); }
 
+  /// True when every rotor has a drag-torque model (validate() requires all or none).
+  bool yaw_torque_known() const noexcept {
+    for (const RotorMap<Scalar>& m : rotor_map)
+      if (!m.torque_known) return false;
+    return true;
+  }
+
   /// Allocation matrix A (4 × N) mapping rotor thrusts f to [T, η_x, η_y, η_z]:
   /// rows 1ᵀ, y_iᵀ, −x_iᵀ (r_i × f_i e_z) and σ_i κ_i, with σ_i = reaction_torque_sign and
-  /// κ_i = dη_i/df_i linearized at hover (f = m g / N) at the nominal voltage.
+  /// κ_i = dη_i/df_i linearized at hover (f = m g / N) at the nominal voltage. Without a torque
+  /// model the last row is the spin balance σ_i (Σ σ_i f_i, in N), which the mixer holds at 0.
   Mat<Scalar, 4, NumRotors> allocation_matrix() const {
     Mat<Scalar, 4, NumRotors> A;
     const Scalar f_hover = weight() / Scalar(NumRotors);
+    const bool known = yaw_torque_known();
     for (int i = 0; i < NumRotors; ++i) {
-      Scalar kappa = Scalar(0);
-      rotor_map[static_cast<std::size_t>(i)].torque_for_thrust(f_hover, voltage_nominal, &kappa);
+      Scalar kappa = Scalar(1);
+      if (known)
+        rotor_map[static_cast<std::size_t>(i)].torque_for_thrust(f_hover, voltage_nominal, command_min,
+                                                                  command_max, &kappa);
       A(0, i) = Scalar(1);
       A(1, i) = rotor_position_B(1, i);
       A(2, i) = -rotor_position_B(0, i);
@@ -89,12 +101,17 @@ struct VehicleParams {
                                         << " m < " << kMinRotorSeparation << " m)";
       }
     }
-    for (int i = 0; i < NumRotors && v.ok(); ++i)
-      v.merge(rotor_map[static_cast<std::size_t>(i)].validate("rotor_map", i));
     v.in_range("command_min", static_cast<double>(command_min), 0.0, 1.0)
         .in_range("command_max", static_cast<double>(command_max), 0.0, 1.0)
         .less("command_min", static_cast<double>(command_min), "command_max",
               static_cast<double>(command_max));
+    // Each map need only be valid on the commands the mixer sends.
+    for (int i = 0; i < NumRotors && v.ok(); ++i)
+      v.merge(rotor_map[static_cast<std::size_t>(i)].validate_on(command_min, command_max, "rotor_map", i));
+    for (int i = 1; i < NumRotors && v.ok(); ++i)
+      if (rotor_map[static_cast<std::size_t>(i)].torque_known != rotor_map[0].torque_known)
+        v.fail("rotor_map", i) << "torque_known must match rotor_map[0]: the yaw torque is known for all "
+                                  "rotors or for none";
     v.merge(pwm.validate());
     v.positive("voltage_nominal", static_cast<double>(voltage_nominal));
     if (!v) return v;

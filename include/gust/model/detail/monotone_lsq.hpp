@@ -21,14 +21,15 @@
 namespace gust {
 namespace detail {
 
-/// Rows G, h of G θ' >= h for df/du >= min_slope at the corners of [0, 1] × [V_min, V_max],
+/// Rows G, h of G θ' >= h for df/du >= min_slope at the corners of [u_lo, u_hi] × [V_min, V_max],
 /// θ' in the centred voltage units of the regression (V_min, V_max at −1, +1).
-inline void corner_slope_constraints(bool with_v, double min_slope, Eigen::MatrixXd& G, Eigen::VectorXd& h) {
+inline void corner_slope_constraints(bool with_v, double min_slope, double u_lo, double u_hi,
+                                     Eigen::MatrixXd& G, Eigen::VectorXd& h) {
   const int m = with_v ? 4 : 2;
   G.resize(m, with_v ? 6 : 3);
   h.setConstant(m, min_slope);
   int row = 0;
-  for (const double u : {0.0, 1.0}) {
+  for (const double u : {u_lo, u_hi}) {
     if (with_v) {
       for (const double vc : {-1.0, 1.0}) G.row(row++) << 0.0, 0.0, 1.0, vc, 2.0 * u, 2.0 * u * vc;
     } else {
