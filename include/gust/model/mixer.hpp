@@ -139,9 +139,9 @@ class Mixer {
         u = clamp(u, params_.command_min, params_.command_max);
         status = Status::kSaturated;
       }
-      const RotorMap<Scalar>& m = params_.rotor_map[static_cast<std::size_t>(i)];
-      out.thrust_N(i) = m.thrust(u, voltage);
-      out.torque_Nm(i) = m.torque(u, voltage);
+      const typename RotorMap<Scalar>::AtVoltage m = params_.rotor_map[static_cast<std::size_t>(i)].at_voltage(voltage);
+      out.thrust_N(i) = m.thrust(u);
+      out.torque_Nm(i) = m.torque(u);
     }
     wrench_of(out.thrust_N, out.torque_Nm, out.wrench);
     out.status = status;
@@ -199,11 +199,13 @@ class Mixer {
       out.status = configured_ ? Status::kNanInput : Status::kInvalidConfig;
       return out.status;
     }
+    // The maps at this voltage, evaluated once per call instead of once per use.
+    typename RotorMap<Scalar>::AtVoltage maps[N];
     VecN lo, hi;
     for (int i = 0; i < N; ++i) {
-      const RotorMap<Scalar>& m = params_.rotor_map[static_cast<std::size_t>(i)];
-      lo(i) = m.thrust(params_.command_min, voltage);
-      hi(i) = m.thrust(params_.command_max, voltage);
+      maps[i] = params_.rotor_map[static_cast<std::size_t>(i)].at_voltage(voltage);
+      lo(i) = maps[i].thrust(params_.command_min);
+      hi(i) = maps[i].thrust(params_.command_max);
     }
     const Scalar f_scale = std::max(hi.cwiseAbs().maxCoeff(), lo.cwiseAbs().maxCoeff());
     const Scalar tol_f = options_.tolerance * f_scale;
@@ -226,12 +228,11 @@ class Mixer {
       F(3) = Scalar(0);
       if (yaw_torque_known_) {
         for (int i = 0; i < N; ++i) {
-          const RotorMap<Scalar>& m = params_.rotor_map[static_cast<std::size_t>(i)];
-          const Scalar u = m.command_for_thrust(f(i), voltage, u_lo, u_hi).command;
-          const Scalar df = m.dthrust_du(u, voltage);
-          const Scalar kappa = df > Scalar(0) ? m.dtorque_du(u, voltage) / df : Scalar(0);
+          const Scalar u = maps[i].command_for_thrust(f(i), u_lo, u_hi).command;
+          const Scalar df = maps[i].dthrust_du(u);
+          const Scalar kappa = df > Scalar(0) ? maps[i].dtorque_du(u) / df : Scalar(0);
           A(3, i) = sigma_(i) * kappa;
-          F(3) += sigma_(i) * m.torque(u, voltage);
+          F(3) += sigma_(i) * maps[i].torque(u);
         }
       } else {
         A.row(3) = sigma_.transpose();
@@ -263,10 +264,7 @@ class Mixer {
         break;
       }
     }
-    for (int i = 0; i < N; ++i)
-      out.command(i) = params_.rotor_map[static_cast<std::size_t>(i)]
-                           .command_for_thrust(f(i), voltage, u_lo, u_hi)
-                           .command;
+    for (int i = 0; i < N; ++i) out.command(i) = maps[i].command_for_thrust(f(i), u_lo, u_hi).command;
     out.command = out.command.cwiseMax(params_.command_min).cwiseMin(params_.command_max);
     Mix mixed;
     mix(out.command, voltage, mixed);

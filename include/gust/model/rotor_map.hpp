@@ -230,25 +230,39 @@ struct RotorMap {
   /// textbook (−q1 + sqrt(...)) / (2 q2) loses every digit. One Newton step polishes.
   RotorCommand<Scalar> command_for_thrust(Scalar thrust_N, Scalar voltage, Scalar u_lo,
                                           Scalar u_hi) const noexcept {
-    using std::sqrt;
     if (!(u_lo >= Scalar(0) && u_lo <= u_hi && u_hi <= Scalar(1)))
       return {u_lo >= Scalar(0) && u_lo <= Scalar(1) ? u_lo : Scalar(0), Status::kInvalidArgument};
     if (!is_finite(thrust_N) || !is_finite(voltage)) return {u_lo, Status::kNanInput};
-    const Vec3<Scalar> p = thrust_coefficients(voltage);
-    const Scalar f_lo = horner(p, u_lo);  // the forward map's own rounding, so that
-    const Scalar f_hi = horner(p, u_hi);  // thrust(u_hi, V) inverts to u_hi with kOk
-    if (!(thrust_N > f_lo)) return {u_lo, thrust_N < f_lo ? Status::kSaturated : Status::kOk};
-    if (!(thrust_N < f_hi)) return {u_hi, thrust_N > f_hi ? Status::kSaturated : Status::kOk};
-    const Scalar q1 = slope_at(p, u_lo);
-    const Scalar rhs = thrust_N - f_lo;  // > 0
-    Scalar disc = q1 * q1 + Scalar(4) * p(2) * rhs;
-    if (disc < Scalar(0)) disc = Scalar(0);
-    const Scalar denom = q1 + sqrt(disc);
-    Scalar u = denom > Scalar(0) ? u_lo + Scalar(2) * rhs / denom : bisect(p, thrust_N, u_lo, u_hi);
-    if (!is_finite(u)) u = bisect(p, thrust_N, u_lo, u_hi);
-    const Scalar slope = slope_at(p, u);
-    if (slope > Scalar(0)) u -= (horner(p, u) - thrust_N) / slope;
-    return {clamp(u, u_lo, u_hi), Status::kOk};
+    return invert(thrust_coefficients(voltage), thrust_N, u_lo, u_hi);
+  }
+
+  /// The map's polynomials at one (clamped) voltage, for loops that evaluate many commands at
+  /// the same voltage (the mixer): the same arithmetic as the two-argument members, without
+  /// recomputing the coefficients each time.
+  struct AtVoltage {
+    Vec3<Scalar> p;  ///< Thrust coefficients in u.
+    Vec3<Scalar> q;  ///< Drag-torque coefficients in u (NaN without a torque model).
+    bool torque_known = true;
+
+    Scalar thrust(Scalar command) const noexcept { return horner(p, clamp_command(command)); }
+    Scalar torque(Scalar command) const noexcept { return horner(q, clamp_command(command)); }
+    Scalar dthrust_du(Scalar command) const noexcept {
+      if (!(command >= Scalar(0) && command <= Scalar(1))) return Scalar(0);
+      return slope_at(p, command);
+    }
+    Scalar dtorque_du(Scalar command) const noexcept {
+      if (!torque_known) return std::numeric_limits<Scalar>::quiet_NaN();
+      if (!(command >= Scalar(0) && command <= Scalar(1))) return Scalar(0);
+      return slope_at(q, command);
+    }
+    /// command_for_thrust on [u_lo, u_hi], a range the caller has validated.
+    RotorCommand<Scalar> command_for_thrust(Scalar thrust_N, Scalar u_lo, Scalar u_hi) const noexcept {
+      if (!is_finite(thrust_N)) return {u_lo, Status::kNanInput};
+      return invert(p, thrust_N, u_lo, u_hi);
+    }
+  };
+  AtVoltage at_voltage(Scalar voltage) const noexcept {
+    return AtVoltage{thrust_coefficients(voltage), torque_coefficients(voltage), torque_known};
   }
 
   /// Drag torque produced when the rotor delivers thrust `thrust_N` at voltage V (through the
@@ -294,6 +308,24 @@ struct RotorMap {
   }
   static Scalar slope_at(const Vec3<Scalar>& p, Scalar u) noexcept {
     return p(1) + Scalar(2) * p(2) * u;
+  }
+  // The inverse of the header comment of command_for_thrust, on thrust coefficients p.
+  static RotorCommand<Scalar> invert(const Vec3<Scalar>& p, Scalar thrust_N, Scalar u_lo, Scalar u_hi) noexcept {
+    using std::sqrt;
+    const Scalar f_lo = horner(p, u_lo);  // the forward map's own rounding, so that
+    const Scalar f_hi = horner(p, u_hi);  // thrust(u_hi, V) inverts to u_hi with kOk
+    if (!(thrust_N > f_lo)) return {u_lo, thrust_N < f_lo ? Status::kSaturated : Status::kOk};
+    if (!(thrust_N < f_hi)) return {u_hi, thrust_N > f_hi ? Status::kSaturated : Status::kOk};
+    const Scalar q1 = slope_at(p, u_lo);
+    const Scalar rhs = thrust_N - f_lo;  // > 0
+    Scalar disc = q1 * q1 + Scalar(4) * p(2) * rhs;
+    if (disc < Scalar(0)) disc = Scalar(0);
+    const Scalar denom = q1 + sqrt(disc);
+    Scalar u = denom > Scalar(0) ? u_lo + Scalar(2) * rhs / denom : bisect(p, thrust_N, u_lo, u_hi);
+    if (!is_finite(u)) u = bisect(p, thrust_N, u_lo, u_hi);
+    const Scalar slope = slope_at(p, u);
+    if (slope > Scalar(0)) u -= (horner(p, u) - thrust_N) / slope;
+    return {clamp(u, u_lo, u_hi), Status::kOk};
   }
   // Fallback for maps that were not validated (the closed form needs df/du(u_lo) > 0).
   static Scalar bisect(const Vec3<Scalar>& p, Scalar thrust_N, Scalar u_lo, Scalar u_hi) noexcept {
