@@ -186,21 +186,37 @@ TEST_CASE("RCbenchmark export variants all read the same samples", "[model][csv]
     REQUIRE(log.delimiter == '\t');
     require_reference(log);
   }
-  SECTION("thrust and torque logged negative: detected and negated") {
+  SECTION("thrust logged negative: refused unless the option says so; torque detected and negated") {
     Variant v = base;
     v.negative = true;
     v.grams = true;
-    const auto log = gust::parse_thrust_stand_csv(make_rcbenchmark(v));
+    // Issue 11: the thrust used to be negated on a guess. It is refused, naming the column.
+    const auto refused = error_of(make_rcbenchmark(v));
+    INFO(refused.what());
+    REQUIRE(refused.line() == 1);
+    REQUIRE(refused.column() == 6);
+    REQUIRE(refused.reason().find("falls with the command as logged") != std::string::npos);
+    REQUIRE(refused.reason().find("--thrust-sign negated") != std::string::npos);
+    gust::ThrustStandCsvOptions logged;
+    logged.thrust_sign = gust::SignConvention::kAsLogged;
+    REQUIRE(error_of(make_rcbenchmark(v), logged).reason().find("falls with the command") != std::string::npos);
+    // Saying how the load cell is mounted reads it; the torque sign is still detected.
+    gust::ThrustStandCsvOptions negated;
+    negated.thrust_sign = gust::SignConvention::kNegated;
+    const auto log = gust::parse_thrust_stand_csv(make_rcbenchmark(v), negated);
     REQUIRE(log.thrust_negated);
     REQUIRE(log.torque_negated);
-    REQUIRE(log.thrust_sign_note.find("negated") != std::string::npos);
+    REQUIRE(log.thrust_sign_note.find("grows with the command; negated (option)") != std::string::npos);
     require_reference(log);
-    gust::ThrustStandCsvOptions keep;
-    keep.thrust_sign = gust::SignConvention::kAsLogged;
+    gust::ThrustStandCsvOptions keep = negated;
     keep.torque_sign = gust::SignConvention::kAsLogged;
     const auto raw = gust::parse_thrust_stand_csv(make_rcbenchmark(v), keep);
-    REQUIRE_FALSE(raw.thrust_negated);
-    REQUIRE(raw.samples.back().thrust_N < 0.0);
+    REQUIRE_FALSE(raw.torque_negated);
+    REQUIRE(raw.samples.back().torque_Nm < 0.0);
+    // A negation the data contradict is refused as well.
+    const auto contradicted = error_of(make_rcbenchmark(base), negated);
+    REQUIRE(contradicted.reason().find("falls with the command once negated") != std::string::npos);
+    REQUIRE(contradicted.reason().find("do not negate it") != std::string::npos);
   }
   SECTION("spellings of µ and · (Greek mu, Latin-1, double-encoded, dot operator, N.m)") {
     const std::pair<std::string, std::string> spellings[] = {
@@ -274,6 +290,26 @@ TEST_CASE("plain CSV: header or not, normalized or PWM command", "[model][csv]")
   const auto f = gust::parse_thrust_stand_csv(flat);
   REQUIRE_FALSE(f.thrust_negated);
   REQUIRE(f.thrust_sign_note.find("no clear trend") != std::string::npos);
+}
+
+TEST_CASE("cells are finite after unit scaling, not only as written", "[model][csv][regression]") {
+  // Issue 15: 1e308 kgf is a finite cell but +inf N; it used to be accepted.
+  std::string text = "command,voltage,thrust (kgf)\n";
+  for (int k = 0; k <= 10; ++k) text += std::to_string(k / 10.0) + ",12," + std::to_string(0.05 * k * k) + "\n";
+  REQUIRE(gust::parse_thrust_stand_csv(text).samples.size() == 11);
+  const auto e = error_of(text + "1,12,1e308\n");
+  REQUIRE(e.line() == 13);
+  REQUIRE(e.column() == 3);
+  REQUIRE(std::string(e.what()).find("bad.csv:13:3: not a finite number in column 'thrust (kgf)' once converted to SI "
+                                     "units: '1e308' gives inf") == 0);
+  REQUIRE(error_of(text + "1,12,-1e308\n").reason().find("gives -inf") != std::string::npos);
+  // The same for the torque and the time columns.
+  const auto torque = error_of("command,voltage,thrust,torque (kgf.m)\n0,12,0,0\n1,12,1,1e308\n");
+  REQUIRE(torque.column() == 4);
+  REQUIRE(torque.reason().find("once converted to SI units") != std::string::npos);
+  // Scaling down is harmless.
+  const auto mv = gust::parse_thrust_stand_csv("command,voltage (mV),thrust\n0,12000,0\n0.5,11900,1\n1,11800,4\n");
+  REQUIRE(mv.samples[1].voltage == Approx(11.9));
 }
 
 TEST_CASE("malformed thrust-stand files name the line and column", "[model][csv]") {

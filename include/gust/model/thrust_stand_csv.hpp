@@ -12,6 +12,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <fstream>
 #include <istream>
@@ -83,7 +84,8 @@ inline ThrustStandLog parse_thrust_stand_csv(std::string_view text,
       if (log.skipped_lines.size() < 10) log.skipped_lines.push_back(line_no);
       continue;
     }
-    auto number = [&](std::size_t col, bool required) -> double {
+    // A cell in SI units; finite before and after the scaling (1e308 kgf is no thrust).
+    auto number = [&](std::size_t col, bool required, double scale) -> double {
       if (!required && fields[col].empty()) return std::numeric_limits<double>::quiet_NaN();
       double x = 0;
       if (!detail::parse_number(fields[col], decimal_comma_possible, x))
@@ -92,15 +94,19 @@ inline ThrustStandLog parse_thrust_stand_csv(std::string_view text,
                                       fields[col] + "'");
       if (decimal_comma_possible && fields[col].find(',') != std::string::npos)
         log.decimal_comma = true;
-      return x;
+      const double si = x * scale;
+      if (!std::isfinite(si))
+        throw ThrustStandCsvError(source, line_no, col + 1,
+                                  "not a finite number in column '" + names[col] + "' once converted to SI units: '" +
+                                      fields[col] + "' gives " + (std::isnan(si) ? "nan" : si > 0 ? "inf" : "-inf"));
+      return si;
     };
     RotorSample s;
-    const double cmd = number(c_cmd, true);
-    s.voltage = number(c_v, true) * v_scale;
-    const double f = number(c_f, true) * f_scale;
-    const double q = c_q < n_cols ? number(c_q, false) * q_scale
-                                  : std::numeric_limits<double>::quiet_NaN();
-    s.time_s = c_t < n_cols ? number(c_t, false) * t_scale : std::numeric_limits<double>::quiet_NaN();
+    const double cmd = number(c_cmd, true, 1.0);
+    s.voltage = number(c_v, true, v_scale);
+    const double f = number(c_f, true, f_scale);
+    const double q = c_q < n_cols ? number(c_q, false, q_scale) : std::numeric_limits<double>::quiet_NaN();
+    s.time_s = c_t < n_cols ? number(c_t, false, t_scale) : std::numeric_limits<double>::quiet_NaN();
     raw_cmd.push_back(cmd);
     thrust.push_back(f);
     torque.push_back(q);
@@ -146,15 +152,30 @@ inline ThrustStandLog parse_thrust_stand_csv(std::string_view text,
   // Sign conventions.
   std::vector<double> cmds(log.samples.size());
   for (std::size_t i = 0; i < cmds.size(); ++i) cmds[i] = log.samples[i].command;
-  switch (options.thrust_sign) {
-    case SignConvention::kAuto:
-      log.thrust_negated = detail::detect_negated(cmds, thrust, "thrust", log.thrust_sign_note);
+  // The thrust is never flipped on a guess: a thrust that falls with the command, as logged or
+  // after the option's negation, is refused. The option only says how the load cell is mounted.
+  log.thrust_negated = options.thrust_sign == SignConvention::kNegated;
+  if (log.thrust_negated)
+    for (double& f : thrust) f = -f;
+  const char* how = options.thrust_sign == SignConvention::kNegated   ? "negated (option)"
+                    : options.thrust_sign == SignConvention::kAsLogged ? "kept as logged (option)"
+                                                                       : "kept as logged";
+  std::string trend;
+  switch (detail::trend_with_command(cmds, thrust, "thrust", trend)) {
+    case detail::Trend::kFalls:
+      throw ThrustStandCsvError(
+          source, layout.header_index + 1, c_f + 1,
+          trend + ": falls with the command " + (log.thrust_negated ? "once negated" : "as logged") +
+              ". A thrust must grow with the command and its sign is not guessed: " +
+              (log.thrust_negated ? "do not negate it (thrust_sign kAuto or kAsLogged)"
+                                  : "if the load cell logs thrust negative, set thrust_sign kNegated "
+                                    "(gust_fit_rotor_map --thrust-sign negated)") +
+              "; otherwise check the command and thrust columns");
+    case detail::Trend::kGrows: log.thrust_sign_note = trend + ": grows with the command; " + how; break;
+    case detail::Trend::kUnclear:
+      log.thrust_sign_note = trend + ": no clear trend (within 3 standard errors); " + how;
       break;
-    case SignConvention::kAsLogged: log.thrust_sign_note = "kept as logged (option)"; break;
-    case SignConvention::kNegated:
-      log.thrust_negated = true;
-      log.thrust_sign_note = "negated (option)";
-      break;
+    case detail::Trend::kTooFewSamples: log.thrust_sign_note = std::string(how) + " (" + trend + ")"; break;
   }
   if (c_q < n_cols) {
     switch (options.torque_sign) {
@@ -169,7 +190,7 @@ inline ThrustStandLog parse_thrust_stand_csv(std::string_view text,
     }
   }
   for (std::size_t i = 0; i < log.samples.size(); ++i) {
-    log.samples[i].thrust_N = log.thrust_negated ? -thrust[i] : thrust[i];
+    log.samples[i].thrust_N = thrust[i];
     log.samples[i].torque_Nm = log.torque_negated ? -torque[i] : torque[i];
   }
   return log;

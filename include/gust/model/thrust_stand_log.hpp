@@ -48,8 +48,12 @@ class ThrustStandCsvError : public std::runtime_error {
 
 enum class CsvFormat : std::uint8_t { kAuto, kRcbenchmark, kPlain };
 enum class CommandUnit : std::uint8_t { kAuto, kNormalized, kPwmMicroseconds, kPercent };
+/// How a column's sign was logged. Thrust: kAuto and kAsLogged keep it, kNegated negates it;
+/// in every case a thrust that then falls with the command is refused (ThrustStandCsvError),
+/// never flipped on a guess. Torque (whose sign follows the spin direction): kAuto negates a
+/// torque that falls with the command.
 enum class SignConvention : std::uint8_t {
-  kAuto,      ///< Decide from the data: the magnitude must grow with the command.
+  kAuto,      ///< Thrust: as logged, checked. Torque: decided from the data.
   kAsLogged,  ///< Keep the logged sign.
   kNegated,   ///< The log is negative: negate.
 };

@@ -1,11 +1,13 @@
 // Needs C++ exceptions (offline code: thrust-stand CSV import); #errors without them.
-// Whether a quantity that must grow with the command (thrust, drag torque) was logged
-// negated, decided from the data by the thrust-stand reader (gust/model/thrust_stand_csv.hpp).
+// Whether a quantity that must grow with the command (thrust, drag torque) does, judged from
+// the data by the thrust-stand reader (gust/model/thrust_stand_csv.hpp): a torque that falls
+// was logged with the other spin sign, a thrust that falls is refused.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -15,19 +17,19 @@
 namespace gust {
 namespace detail {
 
-// Decides whether a quantity that must grow with the command was logged negated: compares
-// the mean of the top and bottom quarters of the samples by command; the trend counts only
-// when it exceeds 3 standard errors.
-inline bool detect_negated(const std::vector<double>& command, const std::vector<double>& value,
-                           const char* what, std::string& note) {
+enum class Trend : std::uint8_t { kGrows, kFalls, kUnclear, kTooFewSamples };
+
+// The trend of `value` with the command: the mean of the top quarter of the samples by command
+// against the bottom quarter; it counts only beyond 3 standard errors. `note` gets the numbers.
+inline Trend trend_with_command(const std::vector<double>& command, const std::vector<double>& value,
+                                const char* what, std::string& note) {
   std::vector<std::size_t> idx;
   for (std::size_t i = 0; i < value.size(); ++i)
     if (std::isfinite(value[i])) idx.push_back(i);
   std::ostringstream os;
   if (idx.size() < 8) {
-    os << "kept as logged (too few samples to detect a trend)";
-    note = os.str();
-    return false;
+    note = "too few samples to detect a trend";
+    return Trend::kTooFewSamples;
   }
   std::stable_sort(idx.begin(), idx.end(),
                    [&](std::size_t x, std::size_t y) { return command[x] < command[y]; });
@@ -47,16 +49,23 @@ inline bool detect_negated(const std::vector<double>& command, const std::vector
   const double se = std::sqrt(v_lo / static_cast<double>(q) + v_hi / static_cast<double>(q));
   os << what << " mean " << m_hi << " over the top quarter of commands vs " << m_lo
      << " over the bottom quarter";
-  if (diff < -3.0 * se) {
-    os << ": falls with the command, so it was logged negative; negated";
-    note = os.str();
-    return true;
-  }
-  if (diff > 3.0 * se)
-    os << ": grows with the command; kept as logged";
-  else
-    os << ": no clear trend (within 3 standard errors); kept as logged";
   note = os.str();
+  if (diff < -3.0 * se) return Trend::kFalls;
+  if (diff > 3.0 * se) return Trend::kGrows;
+  return Trend::kUnclear;
+}
+
+// The torque's sign follows the spin direction, so a torque that falls with the command was
+// logged negative: returns true (negate) and completes `note`.
+inline bool detect_negated(const std::vector<double>& command, const std::vector<double>& value,
+                           const char* what, std::string& note) {
+  switch (trend_with_command(command, value, what, note)) {
+    case Trend::kFalls: note += ": falls with the command, so it was logged negative; negated"; return true;
+    case Trend::kGrows: note += ": grows with the command; kept as logged"; return false;
+    case Trend::kTooFewSamples: note = "kept as logged (" + note + ")"; return false;
+    case Trend::kUnclear: break;
+  }
+  note += ": no clear trend (within 3 standard errors); kept as logged";
   return false;
 }
 
