@@ -356,6 +356,12 @@ TEST_CASE("torque sign is checked on the command range, including the parabola's
   REQUIRE(msg.find("at u = 0.5,") != std::string::npos);
   REQUIRE(m.validate_on(0.0, 0.1).ok());  // roots at 0.113 and 0.887
   REQUIRE(m.validate_on(0.9, 1.0).ok());
+  // A torque that vanishes at idle, fitted exactly, may land a rounding error below zero:
+  // that is zero. A real negative value is not.
+  m.c << -1e-19, 0.004, 0.05;
+  REQUIRE(m.validate().ok());
+  m.c(0) = -1e-12;
+  REQUIRE(message_of(m.validate()).find("rotor_map.torque must be >= 0 on the command range") == 0);
 }
 
 TEST_CASE("hostile maps and ranges: NaN/Inf coefficients, inverted and NaN ranges",

@@ -144,16 +144,19 @@ struct RotorMap {
     v.all_finite("c", c).all_finite("d", d);
     if (!v) return v;
     for (const Scalar V : {voltage_min, voltage_max}) {
-      if (!(torque(u_hi, V) >= Scalar(0))) {
+      // A value below zero by no more than the rounding of its evaluation is zero: an exact fit
+      // of a torque that vanishes at idle must not fail on its last bit.
+      const Vec3<Scalar> q = torque_coefficients(V);
+      const Scalar rounding = Scalar(64) * std::numeric_limits<Scalar>::epsilon() * q.cwiseAbs().sum();
+      if (!(torque(u_hi, V) >= -rounding)) {
         v.fail("torque") << "must be >= 0 at full command (got " << torque(u_hi, V) << " N·m at u = " << u_hi
                          << ", V = " << V << ")";
         return v;
       }
-      const Vec3<Scalar> q = torque_coefficients(V);
       Scalar u_min = u_lo;
       if (q(2) > Scalar(0)) u_min = clamp(-q(1) / (Scalar(2) * q(2)), u_lo, u_hi);  // vertex
       for (const Scalar u : {u_lo, u_min}) {
-        if (!(torque(u, V) >= Scalar(0))) {
+        if (!(torque(u, V) >= -rounding)) {
           v.fail("torque") << "must be >= 0 on the command range [" << u_lo << ", " << u_hi << "] (got "
                            << torque(u, V) << " N·m at u = " << u << ", V = " << V << ")";
           return v;
