@@ -1,6 +1,7 @@
-# Runs gust_fit_rotor_map and checks its exit code and output (used by CTest).
+# Runs gust_fit_rotor_map and checks its exit code, its output and the map it writes (CTest).
 #   -DEXE=... -DINPUT=... [-DARGS=a|b|c] [-DOUTPUT=file] -DEXPECT_CODE=n
 #   [-DEXPECT_OUT=substring of stdout] [-DEXPECT_ERR=substring of stderr]
+#   [-DEXPECT_IN_FILE=substring of OUTPUT] [-DEXPECT_NOT_IN_FILE=substring absent from OUTPUT]
 set(cmd ${EXE} ${INPUT})
 if(DEFINED ARGS)
   string(REPLACE "|" ";" extra "${ARGS}")
@@ -35,5 +36,18 @@ if(DEFINED OUTPUT)
   file(STRINGS ${OUTPUT} magic REGEX "^gust_rotor_map,1$")
   if(NOT magic)
     message(FATAL_ERROR "${OUTPUT} is not a gust rotor map")
+  endif()
+  file(READ ${OUTPUT} written)
+  if(DEFINED EXPECT_IN_FILE)
+    string(FIND "${written}" "${EXPECT_IN_FILE}" pos)
+    if(pos EQUAL -1)
+      message(FATAL_ERROR "${OUTPUT} does not contain '${EXPECT_IN_FILE}'")
+    endif()
+  endif()
+  if(DEFINED EXPECT_NOT_IN_FILE)
+    string(FIND "${written}" "${EXPECT_NOT_IN_FILE}" pos)
+    if(NOT pos EQUAL -1)
+      message(FATAL_ERROR "${OUTPUT} contains '${EXPECT_NOT_IN_FILE}'")
+    endif()
   endif()
 endif()

@@ -2,24 +2,29 @@
 // to a thrust-stand CSV (RCbenchmark / Tyto export or plain command,voltage,thrust[,torque]),
 // prints the coefficients with their standard errors, the residual statistics, a residual
 // profile over the command and a monotonicity check over the measured range, and writes the
-// map in gust's rotor-map format (gust/model/rotor_map_io.hpp).
+// map in gust's rotor-map format (gust/model/rotor_map_io.hpp). Arguments through CLI11.
 //
 //   gust_fit_rotor_map tests/data/thrust-stand/rcbenchmark-steps-1s.csv --output map.csv
 //
-// Exit status: 0 fitted and valid, 1 unreadable/malformed input or no fit, 2 bad usage,
-// 3 the fitted map fails RotorMap::validate() (nothing is written).
+// Exit status: 0 fitted and valid on the command range (warnings allowed), 1 unreadable or
+// malformed input (including a thrust that falls with the command), no fit, or a failed
+// write, 2 bad usage, 3 the fitted map fails RotorMap::validate_on (nothing is written).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+#include <cstddef>
 #include <exception>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include "gust/model/rotor_calibration.hpp"
 #include "gust/model/rotor_map.hpp"
@@ -28,28 +33,8 @@
 
 namespace {
 
-const char* kUsage =
-    "usage: gust_fit_rotor_map [options] FILE.csv\n"
-    "\n"
-    "Fits f(u,V) = sum_j (a_j + b_j V) u^j and eta(u,V) = sum_j (c_j + d_j V) u^j (u in [0,1])\n"
-    "to a thrust-stand log (RCbenchmark/Tyto export, or plain command,voltage,thrust[,torque]).\n"
-    "\n"
-    "options:\n"
-    "  --plain                 read FILE as a plain CSV (SI units, command normalized or PWM us)\n"
-    "  --rcbenchmark           require an RCbenchmark/Tyto header\n"
-    "  --steady-state[=S]      fit plateau averages of a step test, dropping S seconds\n"
-    "                          (default 0.3) after each command change\n"
-    "  --settle-samples N      samples dropped after a change when there is no time column (5)\n"
-    "  --pwm-range MIN:MAX     pulse widths of command 0 and 1 in us (default 1000:2000)\n"
-    "  --command-range LO:HI   fit only samples with LO <= u <= HI (normalized; default 0:1)\n"
-    "  --command-unit U        unit of a command column without one: auto|normalized|pwm|percent\n"
-    "  --thrust-sign S         auto|logged|negated (default auto: detected from the data)\n"
-    "  --voltage-terms T       auto|fit|none (default auto)\n"
-    "  --no-monotonic          plain least squares, even if the map is then not invertible\n"
-    "  --no-torque             do not fit the drag torque\n"
-    "  --output FILE           write the fitted map (gust rotor-map format) to FILE\n"
-    "  --cpp                   also print a C++ initializer of the map\n"
-    "  -h, --help              this text\n";
+// Below this the thrust fit explains too little of the measurement to be trusted.
+constexpr double kMinThrustRSquared = 0.9;
 
 struct Args {
   std::string input;
@@ -59,101 +44,130 @@ struct Args {
   gust::CalibrationOptions fit;
 };
 
-bool parse_pair(const std::string& s, double& a, double& b) {
+// Strict, locale-independent number: the whole string, finite, within [lo, hi]. CLI11's own
+// conversion accepts "nan", "inf" and wraps "-1" into an unsigned, so numbers are parsed here.
+bool parse_finite(const std::string& s, double lo, double hi, double& x) {
+  const char* first = s.data();
+  const char* last = s.data() + s.size();
+  if (first != last && *first == '+') ++first;
+  const auto r = std::from_chars(first, last, x);
+  return !s.empty() && r.ec == std::errc() && r.ptr == last && std::isfinite(x) && x >= lo && x <= hi;
+}
+
+bool parse_pair(const std::string& s, double lo, double hi, double& a, double& b) {
   const std::size_t sep = s.find_first_of(":,");
-  if (sep == std::string::npos) return false;
-  char* end = nullptr;
-  const std::string first = s.substr(0, sep), second = s.substr(sep + 1);
-  a = std::strtod(first.c_str(), &end);
-  if (first.empty() || *end != '\0') return false;
-  b = std::strtod(second.c_str(), &end);
-  return !second.empty() && *end == '\0';
+  return sep != std::string::npos && parse_finite(s.substr(0, sep), lo, hi, a) &&
+         parse_finite(s.substr(sep + 1), lo, hi, b);
 }
 
-bool parse_double(const std::string& s, double& x) {
-  char* end = nullptr;
-  x = std::strtod(s.c_str(), &end);
-  return !s.empty() && *end == '\0';
+// CLI11 validators: an empty string accepts, anything else is the usage error.
+CLI::Validator number_in(double lo, double hi, const std::string& what) {
+  return CLI::Validator(
+      [lo, hi, what](std::string& s) {
+        double x = 0;
+        return parse_finite(s, lo, hi, x) ? std::string() : what + " (got '" + s + "')";
+      },
+      "NUMBER");
+}
+CLI::Validator integer_in(double hi, const std::string& what) {
+  return CLI::Validator(
+      [hi, what](std::string& s) {
+        double x = 0;
+        const bool digits = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+        return digits && parse_finite(s, 0.0, hi, x) ? std::string() : what + " (got '" + s + "')";
+      },
+      "INTEGER");
+}
+CLI::Validator pair_in(double lo, double hi, const std::string& what) {
+  return CLI::Validator(
+      [lo, hi, what](std::string& s) {
+        double a = 0, b = 0;
+        return parse_pair(s, lo, hi, a, b) ? std::string() : what + " (got '" + s + "')";
+      },
+      "LO:HI");
 }
 
-// Returns 0 when the arguments are fine, 2 after printing a usage error, -1 for --help.
+// Returns 0 when the arguments are fine, 2 after printing a usage error, -1 after --help.
 int parse_args(int argc, char** argv, Args& args) {
-  auto usage_error = [](const std::string& what) {
-    std::cerr << "gust_fit_rotor_map: " << what << "\n\n" << kUsage;
+  CLI::App app{
+      "Fits f(u,V) = sum_j (a_j + b_j V) u^j and eta(u,V) = sum_j (c_j + d_j V) u^j (u in [0,1])\n"
+      "to a thrust-stand log (RCbenchmark/Tyto export, or plain command,voltage,thrust[,torque]).",
+      "gust_fit_rotor_map"};
+  bool plain = false, rcbenchmark = false, no_monotonic = false, no_torque = false;
+  std::string steady, settle, pwm, range, command_unit = "auto", thrust_sign = "auto", voltage_terms = "auto";
+  app.add_option("FILE.csv", args.input, "thrust-stand log")->required();
+  auto* plain_opt = app.add_flag("--plain", plain, "read FILE as a plain CSV (SI units, command normalized or PWM us)");
+  app.add_flag("--rcbenchmark", rcbenchmark, "require an RCbenchmark/Tyto header")->excludes(plain_opt);
+  auto* steady_opt =
+      app.add_option("--steady-state", steady,
+                     "fit plateau averages of a step test, dropping S seconds (default 0.3) after each command change")
+          ->expected(0, 1)
+          ->type_name("[S]")
+          ->check(number_in(0.0, 3600.0, "--steady-state=S needs a number of seconds in [0, 3600]"));
+  app.add_option("--settle-samples", settle, "samples dropped after a change when there is no time column (5)")
+      ->check(integer_in(1e6, "--settle-samples needs an integer in [0, 1000000]"));
+  app.add_option("--pwm-range", pwm, "pulse widths of command 0 and 1 in us (default 1000:2000)")
+      ->type_name("MIN:MAX")
+      ->check(pair_in(1.0, 1e5, "--pwm-range needs MIN:MAX, e.g. 1000:2000"));
+  app.add_option("--command-range", range,
+                 "the commands the map is used on (the vehicle's command_min:command_max, normalized; default 0:1): "
+                 "only samples in it are fitted, and the map is constrained and validated on it")
+      ->type_name("LO:HI")
+      ->check(pair_in(0.0, 1.0, "--command-range needs LO:HI in [0, 1], e.g. 0.4:1"));
+  app.add_option("--command-unit", command_unit, "unit of a command column without one")
+      ->check(CLI::IsMember({"auto", "normalized", "pwm", "percent"}));
+  app.add_option("--thrust-sign", thrust_sign,
+                 "auto|logged: keep the logged sign, negated: the load cell logs thrust negative; a thrust that "
+                 "then falls with the command is refused")
+      ->check(CLI::IsMember({"auto", "logged", "negated"}));
+  app.add_option("--voltage-terms", voltage_terms, "fit the voltage terms b, d")
+      ->check(CLI::IsMember({"auto", "fit", "none"}));
+  app.add_flag("--no-monotonic", no_monotonic, "plain least squares, even if the map is then not invertible");
+  app.add_flag("--no-torque", no_torque, "do not fit the drag torque (the map has no torque model)");
+  app.add_option("--output", args.output, "write the fitted map (gust rotor-map format) to FILE")->type_name("FILE");
+  app.add_flag("--cpp", args.cpp, "also print a C++ initializer of the map");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return -1;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "gust_fit_rotor_map: " << e.what() << "\n(gust_fit_rotor_map --help lists the options)\n";
+    return 2;
+  }
+  if (plain) args.csv.format = gust::CsvFormat::kPlain;
+  if (rcbenchmark) args.csv.format = gust::CsvFormat::kRcbenchmark;
+  if (steady_opt->count() > 0) {
+    args.fit.steady_state = true;
+    if (!steady.empty()) parse_finite(steady, 0.0, 3600.0, args.fit.steady_state_options.settle_time_s);
+  }
+  double x = 0;
+  if (!settle.empty() && parse_finite(settle, 0.0, 1e6, x))
+    args.fit.steady_state_options.settle_samples = static_cast<std::size_t>(x);
+  if (!pwm.empty()) parse_pair(pwm, 1.0, 1e5, args.csv.pwm.min_us, args.csv.pwm.max_us);
+  if (!range.empty()) parse_pair(range, 0.0, 1.0, args.fit.command_min, args.fit.command_max);
+  const std::map<std::string, gust::CommandUnit> units = {{"auto", gust::CommandUnit::kAuto},
+                                                          {"normalized", gust::CommandUnit::kNormalized},
+                                                          {"pwm", gust::CommandUnit::kPwmMicroseconds},
+                                                          {"percent", gust::CommandUnit::kPercent}};
+  args.csv.command_unit = units.at(command_unit);
+  const std::map<std::string, gust::SignConvention> signs = {{"auto", gust::SignConvention::kAuto},
+                                                             {"logged", gust::SignConvention::kAsLogged},
+                                                             {"negated", gust::SignConvention::kNegated}};
+  args.csv.thrust_sign = signs.at(thrust_sign);
+  const std::map<std::string, gust::VoltageTerms> terms = {
+      {"auto", gust::VoltageTerms::kAuto}, {"fit", gust::VoltageTerms::kFit}, {"none", gust::VoltageTerms::kNone}};
+  args.fit.voltage_terms = terms.at(voltage_terms);
+  args.fit.monotonic = !no_monotonic;
+  args.fit.fit_torque = !no_torque;
+  auto usage_error = [&](const gust::Validation& v) {
+    std::cerr << "gust_fit_rotor_map: " << v.message() << "\n(gust_fit_rotor_map --help lists the options)\n";
     return 2;
   };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= argc) return false;
-      out = argv[++i];
-      return true;
-    };
-    std::string v;
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return -1;
-    } else if (a == "--plain") {
-      args.csv.format = gust::CsvFormat::kPlain;
-    } else if (a == "--rcbenchmark") {
-      args.csv.format = gust::CsvFormat::kRcbenchmark;
-    } else if (a == "--steady-state") {
-      args.fit.steady_state = true;
-    } else if (a.rfind("--steady-state=", 0) == 0) {
-      args.fit.steady_state = true;
-      if (!parse_double(a.substr(15), args.fit.steady_state_options.settle_time_s))
-        return usage_error("--steady-state=S needs a number of seconds");
-    } else if (a == "--settle-samples") {
-      double n = 0;
-      if (!value(v) || !parse_double(v, n) || n < 0 || n != std::floor(n))
-        return usage_error("--settle-samples needs a non-negative integer");
-      args.fit.steady_state_options.settle_samples = static_cast<std::size_t>(n);
-    } else if (a == "--pwm-range") {
-      if (!value(v) || !parse_pair(v, args.csv.pwm.min_us, args.csv.pwm.max_us))
-        return usage_error("--pwm-range needs MIN:MAX, e.g. 1000:2000");
-    } else if (a == "--command-range") {
-      if (!value(v) || !parse_pair(v, args.fit.command_min, args.fit.command_max))
-        return usage_error("--command-range needs LO:HI, e.g. 0:0.8");
-    } else if (a == "--command-unit") {
-      if (!value(v)) return usage_error("--command-unit needs a value");
-      if (v == "auto") args.csv.command_unit = gust::CommandUnit::kAuto;
-      else if (v == "normalized") args.csv.command_unit = gust::CommandUnit::kNormalized;
-      else if (v == "pwm") args.csv.command_unit = gust::CommandUnit::kPwmMicroseconds;
-      else if (v == "percent") args.csv.command_unit = gust::CommandUnit::kPercent;
-      else return usage_error("--command-unit: auto, normalized, pwm or percent");
-    } else if (a == "--thrust-sign") {
-      if (!value(v)) return usage_error("--thrust-sign needs a value");
-      if (v == "auto") args.csv.thrust_sign = gust::SignConvention::kAuto;
-      else if (v == "logged") args.csv.thrust_sign = gust::SignConvention::kAsLogged;
-      else if (v == "negated") args.csv.thrust_sign = gust::SignConvention::kNegated;
-      else return usage_error("--thrust-sign: auto, logged or negated");
-    } else if (a == "--voltage-terms") {
-      if (!value(v)) return usage_error("--voltage-terms needs a value");
-      if (v == "auto") args.fit.voltage_terms = gust::VoltageTerms::kAuto;
-      else if (v == "fit") args.fit.voltage_terms = gust::VoltageTerms::kFit;
-      else if (v == "none") args.fit.voltage_terms = gust::VoltageTerms::kNone;
-      else return usage_error("--voltage-terms: auto, fit or none");
-    } else if (a == "--no-monotonic") {
-      args.fit.monotonic = false;
-    } else if (a == "--no-torque") {
-      args.fit.fit_torque = false;
-    } else if (a == "--output") {
-      if (!value(args.output)) return usage_error("--output needs a file name");
-    } else if (a == "--cpp") {
-      args.cpp = true;
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("unknown option '" + a + "'");
-    } else if (args.input.empty()) {
-      args.input = a;
-    } else {
-      return usage_error("more than one input file");
-    }
-  }
-  if (args.input.empty()) return usage_error("no input file");
   const gust::Validation vc = args.csv.validate();
-  if (!vc) return usage_error(std::string(vc.message()));
+  if (!vc) return usage_error(vc);
   const gust::Validation vf = args.fit.validate();
-  if (!vf) return usage_error(std::string(vf.message()));
+  if (!vf) return usage_error(vf);
   return 0;
 }
 
@@ -210,9 +224,40 @@ int main(int argc, char** argv) {
   std::cout << "residuals:\n";
   print_stats("thrust", fit.thrust, "N");
   if (fit.torque_fitted) print_stats("torque", fit.torque, "N m");
+  std::cout << "thrust R^2 = " << fit.thrust.r_squared << "\n";
+  if (!(fit.thrust.r_squared >= kMinThrustRSquared))
+    std::cout << "warning: the thrust fit explains only R^2 = " << fit.thrust.r_squared << " < " << kMinThrustRSquared
+              << " of the measured thrust: check the columns and units, drop transients (--steady-state) or "
+                 "restrict --command-range to where the rotor behaves\n";
   if (fit.torque_fitted && fit.torque.r_squared < 0.5)
     std::cout << "warning: the torque fit explains little of the measured torque (R^2 = "
               << fit.torque.r_squared << "): the torque signal is near the load cell's noise\n";
+  if (fit.torque_rejected) {
+    // Where the torque was measured, to tell an extrapolation from a torque lost in noise.
+    double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
+    for (std::size_t k : fit.used_samples)
+      if (k < log.samples.size() && std::isfinite(log.samples[k].torque_Nm)) {
+        t_lo = std::min(t_lo, log.samples[k].command);
+        t_hi = std::max(t_hi, log.samples[k].command);
+      }
+    gust::RotorMap<double> tq = map;
+    tq.c = fit.fitted_c;
+    tq.d = fit.fitted_d;
+    tq.torque_known = true;
+    const bool inside = std::isfinite(t_lo) && t_hi > t_lo && !tq.validate_torque_on(t_lo, t_hi).ok();
+    std::cout << "warning: " << fit.torque_rejection.substr(fit.torque_rejection.find("torque"))
+              << ": the fitted drag torque goes negative where the map is used, so the map is written without a "
+                 "torque model (torque,unknown) and the thrust fit is kept. ";
+    if (inside)
+      std::cout << "It is negative inside the measured commands [" << t_lo << ", " << t_hi
+                << "]: the torque signal is too weak for this fit; fit without torque (--no-torque) to silence this.\n";
+    else
+      std::cout << "The torque was measured on commands [" << t_lo << ", " << t_hi
+                << "] only: to keep it, restrict --command-range to the commands the vehicle uses within them (e.g. "
+                   "--command-range "
+                << std::max(t_lo, args.fit.command_min) << ":" << std::min(t_hi, args.fit.command_max)
+                << "), or fit without torque (--no-torque).\n";
+  }
 
   // Residual profile: measured vs fitted thrust in 10 command bins of the fitted points.
   {
@@ -302,15 +347,24 @@ int main(int argc, char** argv) {
       std::cerr << "gust_fit_rotor_map: cannot write '" << args.output << "'\n";
       return 1;
     }
-    std::ostringstream src;
+    std::ostringstream src, range;
     src << "fitted by gust_fit_rotor_map from " << args.input << " (" << fit.thrust.n
-        << " points, thrust RMS " << fit.thrust.rms << " N)";
-    gust::write_rotor_map(out, map, {src.str()});
-    if (!out) {
+        << " points, thrust RMS " << fit.thrust.rms << " N, R^2 " << fit.thrust.r_squared << ")";
+    range << "valid on commands [" << args.fit.command_min << ", " << args.fit.command_max
+          << "]: a vehicle's command_min and command_max must lie inside";
+    gust::write_rotor_map(out, map, {src.str(), range.str()});
+    // A full disk shows only when the buffer reaches the file: close before judging.
+    out.close();
+    if (out.fail()) {
       std::cerr << "gust_fit_rotor_map: error writing '" << args.output << "'\n";
       return 1;
     }
     std::cout << "wrote " << args.output << "\n";
+  }
+  std::cout.flush();
+  if (!std::cout) {
+    std::cerr << "gust_fit_rotor_map: error writing the report to standard output\n";
+    return 1;
   }
   return 0;
 }

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include <Eigen/Dense>
 
 #include "gust/model/rotor_calibration.hpp"
+#include "gust/model/rotor_map_io.hpp"
 #include "mixer_fixtures.hpp"
 #include "gust/model/thrust_stand_csv.hpp"
 
@@ -433,7 +435,12 @@ TEST_CASE("a 6S stand idling at 1400 us is fitted on its command range, not on 0
   REQUIRE_FALSE(fit.torque_rejected);
   const auto th_hat = thrust_theta(fit.map), th = thrust_theta(truth);
   for (int j = 0; j < 6; ++j) REQUIRE(std::abs(th_hat(j) - th(j)) <= 5.0 * std::sqrt(fit.thrust_covariance(j, j)));
-  REQUIRE(six_s_quad(fit.map).validate().ok());
+  // What gust_fit_rotor_map writes for it is what the vehicle (and so the mixer) accepts.
+  std::stringstream file;
+  gust::write_rotor_map(file, fit.map);
+  const auto written = gust::read_rotor_map(file, "6s.map");
+  INFO(six_s_quad(written).validate().message());
+  REQUIRE(six_s_quad(written).validate().ok());
 
   // Constrained on [0, 1] instead, as before: the unmeasured corner u = 0 bends the fit away
   // from the data, and the torque, negative at u = 0 above 25 V, is rejected there.
