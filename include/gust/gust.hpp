@@ -12,6 +12,7 @@
 #include "gust/core/validate.hpp"
 #include "gust/geometry.hpp"
 #include "gust/numerics.hpp"
+#include "gust/model/autopilot_frames.hpp"
 #include "gust/model/mass_properties.hpp"
 #include "gust/model/mixer.hpp"
 #include "gust/model/rigid_body.hpp"
