@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "gust/mpc/mpc.hpp"
 #include "helpers/alloc_counter.hpp"
@@ -259,20 +260,78 @@ TEST_CASE("mpc: the allocation counter sees allocations", "[mpc][alloc]") {
   CHECK(gust_test::counting_operators_installed());
 }
 
+namespace {
+
+// An SqpSolver built from an invalid configuration: not configured, says why (the same message
+// as the static check), runs nothing and outputs level hover.
+template <typename Solver>
+void check_invalid_solver(const Solver& built, const gust::Validation& expected, const char* field) {
+  Solver sqp = built;
+  INFO("expected a message naming " << field << ", got: " << sqp.validation().c_str());
+  CHECK_FALSE(sqp.configured());
+  CHECK_FALSE(expected.ok());
+  CHECK(sqp.validation().message() == expected.message());
+  CHECK_THAT(std::string(sqp.validation().message()), Catch::Contains(field));
+  typename Solver::Data data(20);
+  const gust::Vec<double, 9> x0 = gust::Vec<double, 9>::Zero();
+  CHECK(sqp.step(data, x0) == Status::kInvalidConfig);
+  CHECK(sqp.prepare(data) == Status::kInvalidConfig);
+  CHECK(sqp.feedback(x0) == Status::kInvalidConfig);
+  CHECK(sqp.solve(data, x0) == Status::kInvalidConfig);
+  CHECK(sqp.stats().status == Status::kInvalidConfig);
+  CHECK(sqp.first_input().allFinite());
+  CHECK(sqp.first_input()(1) == 0.0);
+  CHECK(sqp.first_input()(2) == 0.0);
+  CHECK(sqp.set_options(gust::mpc::SqpOptions<double>{}) == Status::kInvalidConfig);
+}
+
+}  // namespace
+
 TEST_CASE("mpc config: validation names the bad field", "[mpc][config]") {
+  using Solver = gust::mpc::SqpSolver<double>;
+  using SoftSolver = gust::mpc::SqpSolver<double, 2>;
   auto cfg = gust::mpc::MpcConfig<double>::hummingbird();
   CHECK(cfg.validate().ok());
+  CHECK(Solver(cfg).configured());
+  CHECK(Solver(cfg).validation().ok());
   cfg.thrust_max = 4.0;
-  CHECK_THROWS_WITH(gust::mpc::SqpSolver<double>(cfg), Catch::Contains("thrust_min"));
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "thrust_min");
   cfg = gust::mpc::MpcConfig<double>::hummingbird();
   cfg.model.tau_roll = -1;
-  CHECK_THROWS_WITH(gust::mpc::SqpSolver<double>(cfg), Catch::Contains("tau_roll"));
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "tau_roll");
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.N = 0;  // never sizes a buffer from it
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "mpc.N");
+  CHECK(Solver(cfg).horizon() == 1);
   gust::mpc::SqpOptions<double> opt;
   opt.backtrack = 2.0;
-  CHECK_THROWS_WITH(gust::mpc::SqpSolver<double>(gust::mpc::MpcConfig<double>{}, opt),
-                    Catch::Contains("backtrack"));
-  CHECK_THROWS_AS((gust::mpc::SqpSolver<double, 2>(gust::mpc::MpcConfig<double>{})),
-                  std::invalid_argument);  // soft rows without soft.enabled
+  check_invalid_solver(Solver(gust::mpc::MpcConfig<double>{}, opt),
+                       Solver::validate(gust::mpc::MpcConfig<double>{}, opt), "backtrack");
+  // Soft rows without soft.enabled, and soft.enabled without soft rows.
+  check_invalid_solver(SoftSolver(gust::mpc::MpcConfig<double>{}),
+                       SoftSolver::validate(gust::mpc::MpcConfig<double>{}), "mpc.soft.enabled");
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.soft.enabled = true;
+  CHECK(SoftSolver(cfg).configured());
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "mpc.soft.enabled");
+  // Data from an invalid horizon: sized for N = 1, rejected by the solver.
+  const gust::mpc::OcpData<double, 0> bad_data(0);
+  CHECK_FALSE(bad_data.configured());
+  CHECK_THAT(std::string(bad_data.validation().message()), Catch::Contains("ocp_dims.N"));
+  CHECK(bad_data.horizon() == 1);
+  {
+    cfg = gust::mpc::MpcConfig<double>::hummingbird();
+    cfg.N = 1;
+    Solver one(cfg);
+    REQUIRE(one.configured());
+    CHECK(one.prepare(bad_data) == Status::kInvalidConfig);
+    CHECK(one.feedback(gust::Vec<double, 9>::Zero()) == Status::kInvalidConfig);
+    CHECK(one.first_input().allFinite());
+  }
+  // A terminal-weight DARE that does not converge.
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.dare_max_iter = 1;
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "dare_max_iter");
 }
 
 // Every member must compile for float (microcontrollers).

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string>
 
 #include "gust/mpc/cost.hpp"
 #include "gust/mpc/model.hpp"
@@ -162,6 +163,26 @@ TEST_CASE("mpc cost: the terminal weight solves the DARE of the hover model", "[
   const Model::MatXX Acl = A - B * K;
   const Eigen::Matrix<double, 8, 8> Acl8 = Acl.topLeftCorner<8, 8>();
   CHECK(Acl8.eigenvalues().cwiseAbs().maxCoeff() < 1.0);
+}
+
+TEST_CASE("mpc model: invalid parameters leave the default model and say why", "[mpc][model]") {
+  gust::mpc::ModelParams<double> p;
+  p.tau_roll = -1;
+  const Model bad(p, 0.1);
+  CHECK_FALSE(bad.configured());
+  CHECK(bad.validation().message() == Model::validate(p, 0.1).message());
+  CHECK(std::string(bad.validation().message()).find("model.tau_roll") != std::string::npos);
+  CHECK(bad.params().tau_roll == gust::mpc::ModelParams<double>{}.tau_roll);
+  const Model bad_ts(gust::mpc::ModelParams<double>{}, -0.1);
+  CHECK_FALSE(bad_ts.configured());
+  CHECK(std::string(bad_ts.validation().message()).find("shooting_model.Ts") != std::string::npos);
+  CHECK(bad_ts.Ts() == 0.1);
+  const Model good;
+  CHECK(good.configured());
+  CHECK(good.validation().ok());
+  const VecX x = VecX::Constant(0.1);
+  const VecU u(9.81, 0.1, -0.1);
+  CHECK(bad.step(x, u, Eigen::Vector3d::Zero()) == good.step(x, u, Eigen::Vector3d::Zero()));
 }
 
 // Every member must compile for float (microcontrollers).

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "gust/mpc/qp/qp.hpp"
 #include "helpers/alloc_counter.hpp"
@@ -140,12 +141,52 @@ TEST_CASE("QP: negative slack penalties are invalid arguments", "[qp]") {
   CHECK(sol.all_finite());
 }
 
+namespace {
+
+// A solver built from invalid dims or options: not configured, says why, runs nothing.
+void check_invalid_solver(const Solver& s, const char* field) {
+  INFO("expected a message naming " << field << ", got: " << s.validation().c_str());
+  CHECK_FALSE(s.configured());
+  CHECK_THAT(std::string(s.validation().message()), Catch::Contains(field));
+  CHECK(s.horizon() == 1);  // nothing sized from invalid dims
+  Solver solver = s;
+  Qp qp(3);
+  X x0;
+  make_instance(7, qp, x0);
+  Solution sol(3);
+  CHECK(solver.prepare(qp) == Status::kInvalidConfig);
+  CHECK(solver.solve(x0, sol) == Status::kInvalidConfig);
+  CHECK(solver.solve(qp, x0, sol) == Status::kInvalidConfig);
+  CHECK(sol.stats.status == Status::kInvalidConfig);
+  CHECK(sol.all_finite());
+  CHECK(solver.set_options(Options{}) == Status::kInvalidConfig);
+}
+
+}  // namespace
+
 TEST_CASE("QP: options and dims are validated", "[qp]") {
   Options o;
   o.tol_stat = -1.0;
-  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{3}, o), std::invalid_argument);
-  CHECK_THROWS_AS(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}), std::invalid_argument);
+  check_invalid_solver(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{3}, o), "qp_options.tol_stat");
+  check_invalid_solver(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}), "qp_dims.N");
+  CHECK(Solver::validate(gust::mpc::QpDims<kNx, kNu, kNg>{0}, Options{}).message() ==
+        Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}).validation().message());
+  // Problems from invalid dims: one stage pair, rejected by the solver.
+  const Qp bad(0);
+  CHECK_FALSE(bad.configured());
+  CHECK_THAT(std::string(bad.validation().message()), Catch::Contains("qp_dims.N"));
+  CHECK(bad.horizon() == 1);
+  CHECK(gust::mpc::check_problem(bad) == Status::kInvalidConfig);
   Solver s(gust::mpc::QpDims<kNx, kNu, kNg>{3});
+  CHECK(s.configured());
+  CHECK(s.validation().ok());
+  {
+    Solver s1(gust::mpc::QpDims<kNx, kNu, kNg>{1});
+    Solution sol1(1);
+    X x0 = X::Zero();
+    CHECK(s1.solve(bad, x0, sol1) == Status::kInvalidConfig);
+    CHECK(sol1.all_finite());
+  }
   CHECK(s.set_options(o) == Status::kInvalidArgument);
   o.max_refinement = -2;
   o.tol_stat = 1e-8;

@@ -22,7 +22,7 @@ struct SoftConstraintConfig {
   Scalar w_lin = Scalar(100);     ///< linear slack weight [1/m]; an exact penalty above the multiplier
   Scalar w_quad = Scalar(10000);  ///< quadratic slack weight [1/m²]
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("soft_constraint");
     v.positive("e_max", static_cast<double>(e_max))
         .non_negative("w_lin", static_cast<double>(w_lin))
@@ -63,7 +63,7 @@ struct MpcConfig {
   /// The reference configuration of issue 6 (AscTec Hummingbird values of mav_control_rw).
   static MpcConfig hummingbird() { return MpcConfig{}; }
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("mpc");
     v.require(N >= 1 && N <= 10000, "N", "must be in [1, 10000]");
     v.positive("Ts", static_cast<double>(Ts)).positive("mass", static_cast<double>(mass));

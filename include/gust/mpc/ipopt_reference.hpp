@@ -1,3 +1,4 @@
+// Needs C++ exceptions (Ipopt's C++ interface and this backend's constructor throw).
 // Reference backend for tests and benchmarks (compiled only with GUST_WITH_IPOPT, CMake target
 // gust_ipopt): the MPC's discretised NLP (ocp.hpp) handed to Ipopt as it is — the same RK4
 // shooting gaps (ShootingModel::step and its exact first derivatives), the same cost with the
@@ -9,6 +10,8 @@
 // Double precision only. Allocates freely: it is never on a hot path.
 #pragma once
 
+#include "gust/core/exceptions.hpp"
+
 #if defined(GUST_WITH_IPOPT)
 
 #include <IpIpoptApplication.hpp>
@@ -19,7 +22,6 @@
 #include <cstddef>
 #include <vector>
 
-#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/mpc/config.hpp"
 #include "gust/mpc/cost.hpp"

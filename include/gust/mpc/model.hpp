@@ -22,7 +22,6 @@
 
 #include "gust/core/index.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 
@@ -60,7 +59,7 @@ struct ModelParams {
   Scalar k_pitch = Scalar(0.86);    ///< k_θ
   Scalar drag = Scalar(0.01);       ///< k_drag [1/s], linear drag per unit mass
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("model");
     v.positive("tau_roll", static_cast<double>(tau_roll))
         .positive("k_roll", static_cast<double>(k_roll))
@@ -84,15 +83,34 @@ class ShootingModel {
   /// (v, φ, θ, ψ, T, φ_ref, θ_ref); everything else of [A B] is constant (see constant_*).
   using TransSens = Mat<Scalar, 6, 9>;
 
-  ShootingModel() : ShootingModel(ModelParams<Scalar>{}, Scalar(0.1)) {}
-  ShootingModel(const ModelParams<Scalar>& params, Scalar Ts) : p_(validated(params)), h_(Ts) {
-    Validation v("shooting_model");
-    v.positive("Ts", static_cast<double>(Ts));
-    throw_if_invalid(v);
+  static constexpr Scalar kDefaultTs = Scalar(0.1);
+
+  ShootingModel() noexcept : ShootingModel(ModelParams<Scalar>{}, kDefaultTs) {}
+  /// Never throws: from invalid parameters (see validate()) the model is built from the default
+  /// parameters and Ts, configured() is false and validation() says why.
+  ShootingModel(const ModelParams<Scalar>& params, Scalar Ts) noexcept
+      : configured_(validate(params, Ts).ok()),
+        p_(configured_ ? params : ModelParams<Scalar>{}),
+        h_(configured_ ? Ts : kDefaultTs),
+        given_p_(params),
+        given_h_(Ts) {
     attitude_coefficients(Scalar(-1) / p_.tau_roll, p_.k_roll / p_.tau_roll, roll_);
     attitude_coefficients(Scalar(-1) / p_.tau_pitch, p_.k_pitch / p_.tau_pitch, pitch_);
   }
 
+  /// The checks of the constructor's arguments (the model's parameters, then Ts > 0).
+  static Validation validate(const ModelParams<Scalar>& params, Scalar Ts) noexcept {
+    Validation v = params.validate();
+    if (!v.ok()) return v;
+    Validation t("shooting_model");
+    t.positive("Ts", static_cast<double>(Ts));
+    return t;
+  }
+  bool configured() const noexcept { return configured_; }
+  /// Why the constructor's arguments were rejected (recomputed; ok() when configured()).
+  Validation validation() const noexcept { return validate(given_p_, given_h_); }
+
+  /// The parameters and interval the model computes with (the defaults when not configured()).
   const ModelParams<Scalar>& params() const noexcept { return p_; }
   Scalar Ts() const noexcept { return h_; }
 
@@ -289,8 +307,12 @@ class ShootingModel {
     }
   }
 
+  bool configured_;
   ModelParams<Scalar> p_;
   Scalar h_;
+  // The constructor's arguments as given, for validation() (a few scalars, no message).
+  ModelParams<Scalar> given_p_;
+  Scalar given_h_;
   AttitudeCoeffs roll_{}, pitch_{};
 };
 

@@ -31,7 +31,7 @@ struct MpcControllerConfig {
   /// Use the disturbance force estimate in the prediction model (and the references).
   bool disturbance_feedforward = true;
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("mpc_controller");
     v.merge(ocp.validate());
     v.merge(sqp.validate());

@@ -15,7 +15,6 @@
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/mpc/config.hpp"
 #include "gust/mpc/cost.hpp"
@@ -30,10 +29,15 @@ struct OcpDims {
   static constexpr int NX = kNx;
   static constexpr int NU = kNu;
   static constexpr int NG = NG_;
+  static constexpr int kMaxHorizon = 10000;
   int N = 20;
-  Validation validate() const {
+  bool valid() const noexcept { return N >= 1 && N <= kMaxHorizon; }
+  /// The horizon buffers are sized with: N, or 1 when N is invalid (an object built from
+  /// invalid dims allocates next to nothing and runs nothing).
+  int sized_horizon() const noexcept { return valid() ? N : 1; }
+  Validation validate() const noexcept {
     Validation v("ocp_dims");
-    v.require(N >= 1 && N <= 10000, "N", "must be in [1, 10000]");
+    v.require(valid(), "N", "must be in [1, 10000]");
     return v;
   }
 };
@@ -71,18 +75,26 @@ struct OcpData {
   using VecX = Vec<Scalar, kNx>;
   using VecU = Vec<Scalar, kNu>;
 
+  /// Never throws: from an invalid N the data is sized for N = 1, configured() is false and
+  /// the solvers reject it with Status::kInvalidConfig.
   explicit OcpData(const OcpDims<NG>& dims)
-      : x_ref(static_cast<size_t>(validated(dims).N + 1), VecX::Zero()),
-        u_ref(static_cast<size_t>(dims.N), VecU(Scalar(kGravity), Scalar(0), Scalar(0))),
-        rows(NG > 0 ? static_cast<size_t>(dims.N + 1) : 0u) {}
+      : x_ref(static_cast<size_t>(dims.sized_horizon() + 1), VecX::Zero()),
+        u_ref(static_cast<size_t>(dims.sized_horizon()), VecU(Scalar(kGravity), Scalar(0), Scalar(0))),
+        rows(NG > 0 ? static_cast<size_t>(dims.sized_horizon() + 1) : 0u),
+        dims_(dims) {}
   explicit OcpData(int N) : OcpData(OcpDims<NG>{N}) {}
+
+  static Validation validate(const OcpDims<NG>& dims) noexcept { return dims.validate(); }
+  bool configured() const noexcept { return dims_.valid(); }
+  Validation validation() const noexcept { return dims_.validate(); }
 
   int horizon() const noexcept { return static_cast<int>(u_ref.size()); }
 
   /// Stage k's references from a guidance sample (steady-state feed-forward, cost.hpp) and,
-  /// for NG = 2, its cross-track rows. No allocation.
+  /// for NG = 2, its cross-track rows. No allocation; a k outside 0..horizon() is ignored.
   void set_stage(int k, const PositionReference<Scalar>& ref, Scalar yaw,
                  const MpcConfig<Scalar>& cfg) noexcept {
+    if (k < 0 || k > horizon()) return;
     const StageReference<Scalar> r = steady_state_reference(ref, a_ext, yaw, cfg);
     x_ref[static_cast<size_t>(k)] = r.x;
     if (k < horizon()) u_ref[static_cast<size_t>(k)] = r.u;
@@ -102,6 +114,9 @@ struct OcpData {
   std::vector<VecU> u_ref;
   std::vector<CrossTrackRows<Scalar>> rows;  ///< empty for NG = 0; stage 0's is unused
   Vec3<Scalar> a_ext = Vec3<Scalar>::Zero();
+
+ private:
+  OcpDims<NG> dims_;  // as given, for configured() and validation()
 };
 
 enum class SqpMode : std::uint8_t {
@@ -143,11 +158,12 @@ struct OcpSolution {
   using VecX = Vec<Scalar, kNx>;
   using VecU = Vec<Scalar, kNu>;
   using VecG = Vec<Scalar, NG>;
+  /// Sized for N = 1 when N is invalid (see OcpDims::sized_horizon()).
   explicit OcpSolution(int N)
-      : x(static_cast<size_t>(N + 1), VecX::Zero()),
-        u(static_cast<size_t>(N), VecU::Zero()),
-        s_lb(static_cast<size_t>(N + 1), VecG::Zero()),
-        s_ub(static_cast<size_t>(N + 1), VecG::Zero()) {}
+      : x(static_cast<size_t>(OcpDims<NG>{N}.sized_horizon() + 1), VecX::Zero()),
+        u(static_cast<size_t>(OcpDims<NG>{N}.sized_horizon()), VecU::Zero()),
+        s_lb(static_cast<size_t>(OcpDims<NG>{N}.sized_horizon() + 1), VecG::Zero()),
+        s_ub(static_cast<size_t>(OcpDims<NG>{N}.sized_horizon() + 1), VecG::Zero()) {}
   int horizon() const noexcept { return static_cast<int>(u.size()); }
   std::vector<VecX> x;
   std::vector<VecU> u;

@@ -60,7 +60,7 @@ struct SqpOptions {
     return q;
   }
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("sqp_options");
     v.require(max_iter >= 1, "max_iter", "must be >= 1")
         .positive("tol_stat", static_cast<double>(tol_stat))

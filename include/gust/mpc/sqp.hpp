@@ -17,18 +17,17 @@
 // Robustness: non-finite input, a failed QP, or (full SQP) no convergence within the limits
 // return that status; the output then is the last accepted solution advanced by its age
 // (FallbackKind::kShiftedPrevious) or, when none is left, level hover. Nothing allocates after
-// construction; every loop is bounded by the options' iteration limits.
+// construction; every loop is bounded by the options' iteration limits. Nothing throws: a solver
+// built from an invalid configuration (validate()) runs nothing and returns kInvalidConfig.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 #include <vector>
 
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/mpc/config.hpp"
 #include "gust/mpc/cost.hpp"
@@ -56,55 +55,46 @@ class SqpSolver {
   using VecG = Vec<Scalar, NG>;
   using MatXX = Mat<Scalar, kNx, kNx>;
 
-  /// Throws std::invalid_argument naming the bad field (config, options) or when the
-  /// terminal-weight DARE does not converge.
-  explicit SqpSolver(const MpcConfig<Scalar>& cfg, const Options& opt = Options{})
-      : cfg_(validated(cfg)),
-        opt_(validated(opt)),
-        n_(cfg_.N),
-        model_(cfg_.model, cfg_.Ts),
+  /// Never throws. From arguments that do not pass validate() the solver is sized for N = 1,
+  /// configured() is false, validation() says why, every call returns kInvalidConfig and
+  /// first_input() is level hover.
+  explicit SqpSolver(const MpcConfig<Scalar>& cfg, const Options& opt = Options{}) noexcept
+      : cfg_(cfg),
+        opt_(opt),
+        setup_(validate_arguments(cfg, opt).ok() ? Status::kOk : Status::kInvalidConfig),
+        n_(setup_ == Status::kOk ? cfg.N : 1),
+        model_(cfg.model, cfg.Ts),
         qp_(n_),
-        qp_solver_(typename QpSolver::Dims{n_}, opt_.qp_for_mode()),
+        qp_solver_(typename QpSolver::Dims{n_},
+                   setup_ == Status::kOk ? opt.qp_for_mode() : QpOptions<Scalar>{}),
         qp_sol_(n_),
         mult_(n_),
         sol_(n_),
         trial_(n_),
         plan_u_(static_cast<size_t>(n_), VecU::Zero()) {
-    if (NG > 0 && !cfg_.soft.enabled)
-      throw std::invalid_argument("mpc.soft.enabled must be true for a solver with NG = 2");
-    const auto dare =
-        terminal_weight_dare(model_, cfg_.q_diag(), cfg_.r_u, cfg_.dare_max_iter, cfg_.dare_tol);
-    if (dare.status != Status::kOk)
-      throw std::invalid_argument("mpc: the terminal-weight DARE did not converge (dare_max_iter)");
-    P_ = dare.P;
-    q_ = cfg_.q_diag();
-    r_ = cfg_.r_u;
-    u_lb_ = cfg_.u_lb();
-    u_ub_ = cfg_.u_ub();
-    hover_ = VecU(clamp(Scalar(kGravity), cfg_.thrust_min, cfg_.thrust_max), Scalar(0), Scalar(0));
-    u_out_ = hover_;
-    // Constant QP data: Hessians, the constant blocks of A and B, slack penalties.
-    const MatXX A0 = model_.constant_A();
-    const Mat<Scalar, kNx, kNu> B0 = model_.constant_B();
-    for (int k = 0; k <= n_; ++k) {
-      auto& st = qp_[k];
-      st.Q = (Scalar(2) * q_).asDiagonal();
-      st.R = (Scalar(2) * r_).asDiagonal();
-      st.S.setZero();
-      st.A = A0;
-      st.B = B0;
-      if constexpr (NG > 0) {
-        st.C.setZero();
-        st.D.setZero();
-        for (int j = 0; j < NG; ++j) st.soft[static_cast<size_t>(j)] = k >= 1;
-        st.Z_lb.setConstant(Scalar(2) * cfg_.soft.w_quad);
-        st.Z_ub.setConstant(Scalar(2) * cfg_.soft.w_quad);
-        st.z_lb.setConstant(cfg_.soft.w_lin);
-        st.z_ub.setConstant(cfg_.soft.w_lin);
-      }
+    if (setup_ == Status::kOk) {
+      const auto dare =
+          terminal_weight_dare(model_, cfg_.q_diag(), cfg_.r_u, cfg_.dare_max_iter, cfg_.dare_tol);
+      setup_ = dare.status;
+      if (setup_ == Status::kOk) set_up(dare.P);
     }
-    qp_[n_].Q = Scalar(2) * P_;
     reset();
+  }
+
+  /// The constructor's checks: the config, the options, `soft.enabled` against NG, and the
+  /// convergence of the terminal-weight DARE (which this runs).
+  static Validation validate(const MpcConfig<Scalar>& cfg, const Options& opt = Options{}) noexcept {
+    Validation v = validate_arguments(cfg, opt);
+    if (!v.ok()) return v;
+    const ShootingModel<Scalar> model(cfg.model, cfg.Ts);
+    return dare_validation(
+        terminal_weight_dare(model, cfg.q_diag(), cfg.r_u, cfg.dare_max_iter, cfg.dare_tol).status);
+  }
+  bool configured() const noexcept { return setup_ == Status::kOk; }
+  /// Why the solver is not configured (recomputed; ok() when it is).
+  Validation validation() const noexcept {
+    Validation v = validate_arguments(cfg_, opt_);
+    return v.ok() ? dare_validation(setup_) : v;
   }
 
   int horizon() const noexcept { return n_; }
@@ -121,8 +111,10 @@ class SqpSolver {
   /// Multipliers of the last accepted iterate (dynamics π, bounds, rows; QP conventions).
   const QpSol& multipliers() const noexcept { return mult_; }
 
-  /// Replaces the options (kInvalidArgument, options unchanged, when they do not validate).
-  Status set_options(const Options& opt) {
+  /// Replaces the options (kInvalidArgument, options unchanged, when they do not validate;
+  /// kInvalidConfig, nothing changed, on a solver that is not configured).
+  Status set_options(const Options& opt) noexcept {
+    if (!configured()) return Status::kInvalidConfig;
     if (!opt.validate().ok()) return Status::kInvalidArgument;
     opt_ = opt;
     return qp_solver_.set_options(opt_.qp_for_mode());
@@ -142,6 +134,7 @@ class SqpSolver {
 
   /// Cold start: x_0 = x̂_0, u_k = the input references (clamped), x_{k+1} = F(x_k, u_k).
   void initialize(const Data& data, const VecX& x0) noexcept {
+    if (!configured() || !data.configured() || data.horizon() != n_) return;
     sol_.x[0] = x0;
     for (int k = 0; k < n_; ++k) {
       sol_.u[idx(k)] = data.u_ref[idx(k)].cwiseMax(u_lb_).cwiseMin(u_ub_);
@@ -156,7 +149,7 @@ class SqpSolver {
   /// running faster than 1/Ts) by linear interpolation along the previous solution; the state
   /// past the horizon is the RK4 prediction with the last input.
   void shift(Scalar stages, const Vec3<Scalar>& a_ext) noexcept {
-    if (!(stages > Scalar(0))) return;
+    if (!(stages > Scalar(0)) || !configured()) return;
     const Scalar s = std::min(stages, Scalar(1));
     plan_age_ += s;
     if (!initialized_) return;
@@ -180,9 +173,11 @@ class SqpSolver {
   /// unchanged until feedback()) and prepares the QP. Without a warm start the iterate is a
   /// forward simulation of the input references from x_ref,0.
   Status prepare(const Data& data) noexcept {
+    if (!configured()) return invalid_config();
     sol_.stats = Stats{};
     prepared_ = &data;
     prep_status_ = Status::kOk;
+    if (!data.configured()) return prep_status_ = Status::kInvalidConfig;
     if (data.horizon() != n_) return prep_status_ = Status::kInvalidArgument;
     if (!data.all_finite()) return prep_status_ = Status::kNanInput;
     if (!initialized_) initialize(data, data.x_ref[0]);
@@ -200,6 +195,7 @@ class SqpSolver {
 
   /// Feedback phase: the QP's solve with the measured state, then the full step.
   Status feedback(const VecX& x0) noexcept {
+    if (!configured()) return invalid_config();
     if (prepared_ == nullptr) return fallback(Status::kNotInitialized, x0);
     const Data& data = *prepared_;
     prepared_ = nullptr;
@@ -223,8 +219,10 @@ class SqpSolver {
 
   /// Solves the NLP for `data` from x̂_0 = x0 (warm-started from the current iterate).
   Status solve(const Data& data, const VecX& x0) noexcept {
+    if (!configured()) return invalid_config();
     sol_.stats = Stats{};
     prepared_ = nullptr;
+    if (!data.configured()) return fallback(Status::kInvalidConfig, x0);
     if (data.horizon() != n_) return fallback(Status::kInvalidArgument, x0, &data);
     if (!x0.allFinite() || !data.all_finite()) return fallback(Status::kNanInput, x0, &data);
     if (!initialized_) initialize(data, x0);
@@ -268,6 +266,7 @@ class SqpSolver {
 
   /// One control call in the configured mode: RTI prepare + feedback, or the full SQP.
   Status step(const Data& data, const VecX& x0) noexcept {
+    if (!configured()) return invalid_config();
     if (opt_.mode == SqpMode::kFull) return solve(data, x0);
     if (!initialized_ && x0.allFinite()) initialize(data, x0);
     prepare(data);
@@ -276,6 +275,7 @@ class SqpSolver {
 
   /// J at the current iterate for `data` (for reports and tests).
   Scalar objective(const Data& data) const noexcept {
+    if (!configured() || data.horizon() != n_) return std::numeric_limits<Scalar>::quiet_NaN();
     Scalar J(0);
     for (int k = 0; k <= n_; ++k) {
       const VecX e = sol_.x[idx(k)] - data.x_ref[idx(k)];
@@ -291,6 +291,69 @@ class SqpSolver {
 
  private:
   static size_t idx(int k) noexcept { return static_cast<size_t>(k); }
+
+  // Config, options and the variant (soft.enabled must match NG), without the DARE.
+  static Validation validate_arguments(const MpcConfig<Scalar>& cfg, const Options& opt) noexcept {
+    Validation v = cfg.validate();
+    if (!v.ok()) return v;
+    v = opt.validate();
+    if (!v.ok()) return v;
+    Validation g("mpc");
+    if constexpr (NG > 0)
+      g.require(cfg.soft.enabled, "soft.enabled", "must be true for a solver with NG = 2 (soft rows)");
+    else
+      g.require(!cfg.soft.enabled, "soft.enabled", "must be false for a solver with NG = 0 (no soft rows)");
+    return g;
+  }
+  static Validation dare_validation(Status dare) noexcept {
+    Validation v("mpc");
+    v.require(dare != Status::kMaxIter, "dare_max_iter",
+              "is too small (or dare_tol too tight): the terminal-weight DARE did not converge");
+    v.require(dare == Status::kOk || dare == Status::kMaxIter, "r_u",
+              "is too small for the terminal-weight DARE: R + B'PB lost positive definiteness");
+    return v;
+  }
+
+  // The constant QP data of a configured solver: Hessians, the constant blocks of A and B,
+  // slack penalties, bounds and hover.
+  void set_up(const MatXX& P) noexcept {
+    P_ = P;
+    q_ = cfg_.q_diag();
+    r_ = cfg_.r_u;
+    u_lb_ = cfg_.u_lb();
+    u_ub_ = cfg_.u_ub();
+    hover_ = VecU(clamp(Scalar(kGravity), cfg_.thrust_min, cfg_.thrust_max), Scalar(0), Scalar(0));
+    const MatXX A0 = model_.constant_A();
+    const Mat<Scalar, kNx, kNu> B0 = model_.constant_B();
+    for (int k = 0; k <= n_; ++k) {
+      auto& st = qp_[k];
+      st.Q = (Scalar(2) * q_).asDiagonal();
+      st.R = (Scalar(2) * r_).asDiagonal();
+      st.S.setZero();
+      st.A = A0;
+      st.B = B0;
+      if constexpr (NG > 0) {
+        st.C.setZero();
+        st.D.setZero();
+        for (int j = 0; j < NG; ++j) st.soft[static_cast<size_t>(j)] = k >= 1;
+        st.Z_lb.setConstant(Scalar(2) * cfg_.soft.w_quad);
+        st.Z_ub.setConstant(Scalar(2) * cfg_.soft.w_quad);
+        st.z_lb.setConstant(cfg_.soft.w_lin);
+        st.z_ub.setConstant(cfg_.soft.w_lin);
+      }
+    }
+    qp_[n_].Q = Scalar(2) * P_;
+  }
+
+  // Every call of a solver that is not configured: level hover, nothing else.
+  Status invalid_config() noexcept {
+    sol_.stats = Stats{};
+    sol_.stats.status = Status::kInvalidConfig;
+    sol_.stats.fallback = FallbackKind::kHover;
+    u_out_ = hover_;
+    prepared_ = nullptr;
+    return Status::kInvalidConfig;
+  }
 
   template <typename V>
   static void interpolate(std::vector<V>& v, Scalar s, const V& last) noexcept {
@@ -549,13 +612,16 @@ class SqpSolver {
     return cause;
   }
 
-  MpcConfig<Scalar> cfg_;
+  MpcConfig<Scalar> cfg_;  // as given (validation() recomputes from it)
   Options opt_;
+  Status setup_;  // kOk, kInvalidConfig (arguments) or the DARE's failure
   int n_;
   Model model_;
-  MatXX P_;
-  VecX q_;
-  VecU r_, u_lb_, u_ub_, hover_, u_out_;
+  MatXX P_ = MatXX::Zero();
+  VecX q_ = VecX::Zero();
+  VecU r_ = VecU::Zero(), u_lb_ = VecU::Zero(), u_ub_ = VecU::Zero();
+  VecU hover_ = VecU(Scalar(kGravity), Scalar(0), Scalar(0));
+  VecU u_out_ = hover_;
   Qp qp_;
   QpSolver qp_solver_;
   QpSol qp_sol_;

@@ -17,11 +17,17 @@ struct QpDims {
   static constexpr int NU = NU_;
   static constexpr int NG = NG_;
 
+  static constexpr int kMaxHorizon = 10000;
+
   int N = 20;  ///< Horizon: stages 0..N, inputs 0..N-1.
 
-  Validation validate() const {
+  bool valid() const noexcept { return N >= 1 && N <= kMaxHorizon; }
+  /// The horizon buffers are sized with: N, or 1 when N is invalid (an object built from
+  /// invalid dims allocates next to nothing and runs nothing).
+  int sized_horizon() const noexcept { return valid() ? N : 1; }
+  Validation validate() const noexcept {
     Validation v("qp_dims");
-    v.require(N >= 1 && N <= 10000, "N", "must be in [1, 10000]");
+    v.require(valid(), "N", "must be in [1, 10000]");
     return v;
   }
 };

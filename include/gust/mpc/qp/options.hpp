@@ -68,7 +68,7 @@ struct QpOptions {
   Scalar ipm_mu0 = Scalar(1);
   Scalar ipm_tau = Scalar(0.995);
 
-  Validation validate() const {
+  Validation validate() const noexcept {
     Validation v("qp_options");
     v.positive("tol_stat", static_cast<double>(tol_stat))
         .positive("tol_eq", static_cast<double>(tol_eq))

@@ -22,7 +22,6 @@
 
 #include <Eigen/Core>
 
-#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/mpc/qp/dims.hpp"
@@ -70,14 +69,22 @@ class OcpQp {
   using Dims = QpDims<NX, NU, NG>;
   using Stage = QpStage<Scalar, NX, NU, NG>;
 
-  explicit OcpQp(const Dims& dims) : n_(validated(dims).N), stages_(static_cast<size_t>(n_ + 1)) {}
+  /// Never throws: from invalid dims the problem has one stage pair (N = 1), configured() is
+  /// false and the solver rejects it with Status::kInvalidConfig.
+  explicit OcpQp(const Dims& dims)
+      : dims_(dims), n_(dims.sized_horizon()), stages_(static_cast<size_t>(n_ + 1)) {}
   explicit OcpQp(int N) : OcpQp(Dims{N}) {}
+
+  static Validation validate(const Dims& dims) noexcept { return dims.validate(); }
+  bool configured() const noexcept { return dims_.valid(); }
+  Validation validation() const noexcept { return dims_.validate(); }
 
   int horizon() const noexcept { return n_; }
   Stage& operator[](int k) noexcept { return stages_[static_cast<size_t>(k)]; }
   const Stage& operator[](int k) const noexcept { return stages_[static_cast<size_t>(k)]; }
 
  private:
+  Dims dims_;  // as given
   int n_;
   std::vector<Stage> stages_;
 };
@@ -110,12 +117,14 @@ Status check_bounds(const Eigen::MatrixBase<Derived>& lb, const Eigen::MatrixBas
 
 }  // namespace detail
 
-/// Data check run by the solver before every solve (cheap, no allocation): kNanInput when data
+/// Data check run by the solver before every solve (cheap, no allocation): kInvalidConfig for
+/// a problem built from invalid dims, kNanInput when data
 /// the QP reads is NaN/Inf (bounds may be +-inf), kInfeasible when a lower bound exceeds its
 /// upper bound, kInvalidArgument for negative slack penalties, kOk otherwise. Data that the QP
 /// never reads (x bounds of stage 0; A, B, b, R, S, r, D, u bounds of stage N) is not checked.
 template <typename Scalar, int NX, int NU, int NG>
 Status check_problem(const OcpQp<Scalar, NX, NU, NG>& qp) noexcept {
+  if (!qp.configured()) return Status::kInvalidConfig;
   const int N = qp.horizon();
   Scalar probe(0);
   bool nan = false;

@@ -13,7 +13,6 @@
 #include <cstddef>
 #include <vector>
 
-#include "gust/core/exceptions.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/mpc/qp/dims.hpp"
@@ -52,7 +51,8 @@ struct OcpQpSolution {
   using VecU = Vec<Scalar, NU>;
   using VecG = Vec<Scalar, NG>;
 
-  explicit OcpQpSolution(const Dims& dims) : OcpQpSolution(validated(dims).N, 0) {}
+  /// Sized for N = 1 when the dims are invalid (QpDims::sized_horizon()); never throws.
+  explicit OcpQpSolution(const Dims& dims) : OcpQpSolution(dims.sized_horizon(), 0) {}
   explicit OcpQpSolution(int N) : OcpQpSolution(Dims{N}) {}
 
   int horizon() const noexcept { return static_cast<int>(u.size()); }
@@ -75,7 +75,7 @@ struct OcpQpSolution {
   }
 
   /// Sets every entry to zero (a finite, neutral state).
-  void set_zero() {
+  void set_zero() noexcept {
     for (auto* v : {&x, &pi, &lam_x_lb, &lam_x_ub})
       for (auto& e : *v) e.setZero();
     for (auto* v : {&u, &lam_u_lb, &lam_u_ub})

@@ -6,13 +6,14 @@
 //   solve(x0)     the feedback phase: forward sweep from x0 plus working-set corrections.
 // Failures return a status (kNanInput, kInfeasible, kMaxIter, kNotPositiveDefinite,
 // kQpFailure, kInvalidArgument) and leave a finite solution; the next prepare() starts over.
+// A solver built from invalid dims or options never throws: configured() is false,
+// validation() says why and prepare()/solve() return kInvalidConfig.
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
 
 #include "gust/core/status.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/mpc/qp/active_set.hpp"
 #include "gust/mpc/qp/dims.hpp"
@@ -40,20 +41,35 @@ class OcpQpSolver {
   using Options = QpOptions<Scalar>;
   using VecX = Vec<Scalar, NX>;
 
-  /// Throws std::invalid_argument (naming the field) for invalid dims or options.
-  explicit OcpQpSolver(const Dims& dims, const Options& options = Options{})
-      : n_(validated(dims).N),
-        opt_(validated(options)),
-        as_(n_, opt_),
-        ipm_(n_, opt_),
+  /// Never throws; see validate() for what makes the arguments invalid. An invalid solver is
+  /// sized for N = 1, its algorithms get the default options, and it runs nothing.
+  explicit OcpQpSolver(const Dims& dims, const Options& options = Options{}) noexcept
+      : dims_(dims),
+        configured_(validate(dims, options).ok()),
+        n_(configured_ ? dims.N : 1),
+        opt_(options),
+        as_(n_, configured_ ? options : Options{}),
+        ipm_(n_, configured_ ? options : Options{}),
         guess_(n_),
         polish_(n_) {}
+
+  /// The checks of the constructor's arguments: the dims, then the options.
+  static Validation validate(const Dims& dims, const Options& options) noexcept {
+    Validation v = dims.validate();
+    if (!v.ok()) return v;
+    return options.validate();
+  }
+  bool configured() const noexcept { return configured_; }
+  /// Why the solver is not configured (recomputed; ok() when it is).
+  Validation validation() const noexcept { return validate(dims_, opt_); }
 
   int horizon() const noexcept { return n_; }
   const Options& options() const noexcept { return opt_; }
 
-  /// Replaces the options; kInvalidArgument (options unchanged) when they do not validate.
-  Status set_options(const Options& options) {
+  /// Replaces the options; kInvalidArgument (options unchanged) when they do not validate,
+  /// kInvalidConfig (nothing changed) on a solver that is not configured.
+  Status set_options(const Options& options) noexcept {
+    if (!configured_) return Status::kInvalidConfig;
     if (!options.validate().ok()) return Status::kInvalidArgument;
     opt_ = options;
     as_.set_options(opt_);
@@ -82,9 +98,12 @@ class OcpQpSolver {
   /// stay unchanged until then. Returns the data status (kNanInput, kInfeasible,
   /// kInvalidArgument) or, for the active-set method, the factorization status.
   Status prepare(const Problem& qp) noexcept {
+    if (!configured_) return Status::kInvalidConfig;
     qp_ = &qp;
     prep_status_ = Status::kOk;
-    data_status_ = qp.horizon() == n_ ? check_problem(qp) : Status::kInvalidArgument;
+    data_status_ = !qp.configured()      ? Status::kInvalidConfig
+                   : qp.horizon() == n_ ? check_problem(qp)
+                                        : Status::kInvalidArgument;
     if (data_status_ != Status::kOk) return data_status_;
     if (opt_.algorithm == QpAlgorithm::kActiveSet) {
       if (has_guess_ && opt_.warm_start) as_.set_working_set(qp, guess_);
@@ -96,6 +115,12 @@ class OcpQpSolver {
   /// Feedback phase for the prepared problem and the initial state x0.
   Status solve(const VecX& x0, Solution& sol) noexcept {
     Status status = Status::kOk;
+    if (!configured_) {
+      sol.set_zero();
+      if (!sol.x.empty() && x0.allFinite()) sol.x[0] = x0;
+      sol.stats = QpStats<Scalar>{};
+      return sol.stats.status = Status::kInvalidConfig;
+    }
     if (qp_ == nullptr) {
       status = Status::kNotInitialized;
     } else if (sol.horizon() != n_) {
@@ -214,8 +239,10 @@ class OcpQpSolver {
     return status;
   }
 
+  Dims dims_;  // as given
+  bool configured_;
   int n_;
-  Options opt_;
+  Options opt_;  // as given (the algorithms hold the defaults when not configured)
   ActiveSetQp<Scalar, NX, NU, NG> as_;
   InteriorPointQp<Scalar, NX, NU, NG> ipm_;
   KktEvaluator<Scalar, NX, NU, NG> kkt_;
