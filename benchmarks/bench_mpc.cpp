@@ -192,12 +192,12 @@ Summary summarize(std::vector<double> v) {
   return {v.front(), at(0.5), at(0.99), v.back()};
 }
 
-void per_call(const std::vector<Sample>& seq, bool soft, SqpMode mode) {
-  gust::mpc::MpcControllerConfig<double> cfg;
-  cfg.ocp.soft.enabled = soft;
+template <typename Controller>
+void per_call(const std::vector<Sample>& seq, SqpMode mode) {
+  auto cfg = Controller::default_config();
   cfg.sqp.mode = mode;
   cfg.sqp.accept_unconverged = true;
-  gust::mpc::MpcController<double> mpc(cfg);
+  Controller mpc(cfg);
   LandingReference ref;
   gust::AttitudeThrustSetpoint<double> sp;
   std::vector<double> us;
@@ -333,8 +333,8 @@ int main(int argc, char** argv) {
   std::printf("gust MPC benchmark: %zu closed-loop inputs (%s), N = 20, Ts = 0.1 s\n", seq.size(),
               csv != nullptr ? csv : "synthetic landing through a gust");
   std::printf("per-call time of MpcController::compute:\n");
-  for (bool s : {false, true})
-    for (SqpMode m : {SqpMode::kRealTimeIteration, SqpMode::kFull}) per_call(seq, s, m);
+  for (SqpMode m : {SqpMode::kRealTimeIteration, SqpMode::kFull}) per_call<gust::mpc::MpcController<double>>(seq, m);
+  for (SqpMode m : {SqpMode::kRealTimeIteration, SqpMode::kFull}) per_call<gust::mpc::SoftMpcController<double>>(seq, m);
 
   std::printf("one SQP iteration (RTI prepare + feedback), median over 400:\n");
   for (int N : {10, 20, 40, 80}) {

@@ -33,8 +33,12 @@ inline std::unique_ptr<gust::PositionController<double>> make_controller(const s
   if (name == "mpc" || name == "mpc_slack") {
     // The Hummingbird preset as named (MpcConfig::hummingbird()), RTI; "mpc_slack"
     // adds its soft cross-track constraint.
+    if (name == "mpc_slack") {
+      auto c = gust::mpc::SoftMpcController<double>::default_config();
+      c.disturbance_feedforward = feedforward;
+      return std::make_unique<gust::mpc::SoftMpcController<double>>(c);
+    }
     gust::mpc::MpcControllerConfig<double> c;
-    c.ocp.soft.enabled = name == "mpc_slack";
     c.disturbance_feedforward = feedforward;
     return std::make_unique<gust::mpc::MpcController<double>>(c);
   }

@@ -20,6 +20,11 @@ gust::mpc::MpcControllerConfig<double> preset(bool soft, bool feedforward) {
   return c;
 }
 
+template <typename T>
+struct Tag {
+  using type = T;
+};
+
 bool trace_finite(const std::vector<gust::sim::TraceRow<4>>& trace) {
   for (const auto& r : trace)
     if (!r.truth.p_W.allFinite() || !r.truth.v_W.allFinite()) return false;
@@ -48,10 +53,12 @@ TEST_CASE("mpc closed loop: 1 m step along x is overdamped", "[mpc][closed_loop]
 
 TEST_CASE("mpc closed loop: compensation reduces the 10 m/s gust deviation", "[mpc][closed_loop]") {
   const auto scenario = gust::sim::gust_landing_scenario(10.0);
-  for (bool soft : {false, true}) {
+  auto run = [&scenario](auto tag) {
+    using Controller = typename decltype(tag)::type;
+    constexpr bool soft = Controller::kSoft;
     double dev[2] = {0, 0};
     for (int comp = 0; comp < 2; ++comp) {
-      gust::mpc::MpcController<double> mpc(preset(soft, comp == 1));
+      Controller mpc(preset(soft, comp == 1));
       gust::sim::OracleEstimator<4> oracle;
       const auto r = gust::sim::run_scenario<4>(scenario, mpc, comp ? &oracle : nullptr);
       CHECK(trace_finite(r.trace));
@@ -61,5 +68,7 @@ TEST_CASE("mpc closed loop: compensation reduces the 10 m/s gust deviation", "[m
     std::printf("MPC%s gust landing 10 m/s: %.1f cm without, %.1f cm with compensation\n",
                 soft ? " + slack" : "", 100 * dev[0], 100 * dev[1]);
     CHECK(dev[1] < 0.5 * dev[0]);
-  }
+  };
+  run(Tag<gust::mpc::MpcController<double>>{});
+  run(Tag<gust::mpc::SoftMpcController<double>>{});
 }

@@ -17,6 +17,7 @@ using gust::Status;
 using gust::mpc::FallbackKind;
 using gust::mpc::MpcController;
 using gust::mpc::MpcControllerConfig;
+using gust::mpc::SoftMpcController;
 using gust::mpc::SqpMode;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -57,6 +58,18 @@ bool finite_setpoint(const gust::AttitudeThrustSetpoint<double>& sp) {
   return std::isfinite(sp.thrust) && sp.q_W_B.coeffs().allFinite() && std::isfinite(sp.yaw_rate);
 }
 
+template <typename T>
+struct Tag {
+  using type = T;
+};
+
+// Runs `body(Tag<Controller>{})` for the plain, then the soft-constrained controller.
+template <typename Body>
+void for_each_variant(Body&& body) {
+  body(Tag<MpcController<double>>{});
+  body(Tag<SoftMpcController<double>>{});
+}
+
 MpcControllerConfig<double> controller_config(bool soft, SqpMode mode) {
   MpcControllerConfig<double> cfg;
   cfg.ocp.soft.enabled = soft;
@@ -67,13 +80,14 @@ MpcControllerConfig<double> controller_config(bool soft, SqpMode mode) {
 }  // namespace
 
 TEST_CASE("mpc controller: a position step converges on the prediction model", "[mpc][controller]") {
-  for (bool soft : {false, true}) {
+  for_each_variant([](auto tag) {
+    using Controller = typename decltype(tag)::type;
     for (SqpMode mode : {SqpMode::kRealTimeIteration, SqpMode::kFull}) {
-      auto cfg = controller_config(soft, mode);
+      auto cfg = controller_config(Controller::kSoft, mode);
       // A 1.2 m step against a 5 cm soft corridor: the cold start is far from the solution and
       // Gauss-Newton converges slowly there; the unconverged iterate is better than hover.
       cfg.sqp.accept_unconverged = true;
-      MpcController<double> mpc(cfg);
+      Controller mpc(cfg);
       gust_test::LineReference<double> ref;
       ref.p0 = Eigen::Vector3d(1.0, -0.5, 0.3);
       ModelLoop loop;
@@ -97,7 +111,7 @@ TEST_CASE("mpc controller: a position step converges on the prediction model", "
       CHECK(final_err < 0.01);
       CHECK(mpc.stats().iterations >= 1);
     }
-  }
+  });
 }
 
 TEST_CASE("mpc controller: bad inputs give a finite level hover and say why", "[mpc][controller]") {
@@ -128,8 +142,9 @@ TEST_CASE("mpc controller: bad inputs give a finite level hover and say why", "[
 
 TEST_CASE("mpc controller: never a NaN output on garbage inputs", "[mpc][controller]") {
   gust_test::Rng rng(621);
-  for (bool soft : {false, true}) {
-    MpcController<double> mpc(controller_config(soft, SqpMode::kRealTimeIteration));
+  for_each_variant([&rng](auto tag) {
+    using Controller = typename decltype(tag)::type;
+    Controller mpc(controller_config(Controller::kSoft, SqpMode::kRealTimeIteration));
     gust_test::LineReference<double> ref;
     ModelLoop loop;
     gust::AttitudeThrustSetpoint<double> sp;
@@ -149,7 +164,7 @@ TEST_CASE("mpc controller: never a NaN output on garbage inputs", "[mpc][control
       if (rng.uniform() < 0.7) loop.apply(sp, MpcControllerConfig<double>{});
       if (!loop.x.allFinite() || loop.x.norm() > 100) loop.x.setZero();
     }
-  }
+  });
 }
 
 TEST_CASE("mpc sqp: fallbacks to the shifted previous solution, then to hover", "[mpc][sqp][fallback]") {
@@ -223,10 +238,11 @@ TEST_CASE("mpc sqp: full SQP that hits its iteration limit reports it and falls 
 }
 
 TEST_CASE("mpc controller: no heap allocation in a control call", "[mpc][controller][alloc]") {
-  for (bool soft : {false, true}) {
+  for_each_variant([](auto tag) {
+    using Controller = typename decltype(tag)::type;
     for (SqpMode mode : {SqpMode::kRealTimeIteration, SqpMode::kFull}) {
-      const auto cfg = controller_config(soft, mode);
-      MpcController<double> mpc(cfg);
+      const auto cfg = controller_config(Controller::kSoft, mode);
+      Controller mpc(cfg);
       gust_test::LineReference<double> ref;
       ref.p0 = Eigen::Vector3d(0.5, 0.2, 0.0);
       ref.v = Eigen::Vector3d(0, 0, -0.5);
@@ -248,7 +264,7 @@ TEST_CASE("mpc controller: no heap allocation in a control call", "[mpc][control
       INFO(mpc.name() << (mode == SqpMode::kFull ? " full" : " rti"));
       CHECK(allocations == 0u);
     }
-  }
+  });
 }
 
 TEST_CASE("mpc: the allocation counter sees allocations", "[mpc][alloc]") {
@@ -334,10 +350,78 @@ TEST_CASE("mpc config: validation names the bad field", "[mpc][config]") {
   check_invalid_solver(Solver(cfg), Solver::validate(cfg), "dare_max_iter");
 }
 
+namespace {
+
+// A controller built from an invalid configuration: not configured, says why (the same message
+// as the static check), and every call returns kInvalidConfig with a finite level hover.
+template <typename Controller>
+void check_invalid_controller(const MpcControllerConfig<double>& cfg, const char* field) {
+  Controller mpc(cfg);
+  const gust::Validation v = mpc.validation();
+  INFO(mpc.name() << ": expected a message naming " << field << ", got: " << v.c_str());
+  CHECK_FALSE(mpc.configured());
+  CHECK(v.message() == Controller::validate(cfg).message());
+  CHECK_THAT(std::string(v.message()), Catch::Contains(field));
+  gust_test::LineReference<double> ref;
+  ref.p0 = Eigen::Vector3d(1, 0, 1);
+  ModelLoop loop;
+  loop.x(8) = 0.4;
+  for (int i = 0; i < 3; ++i) {
+    gust::AttitudeThrustSetpoint<double> sp;
+    sp.thrust = kNaN;
+    CHECK(mpc.compute(loop.input(&ref), &sp) == Status::kInvalidConfig);
+    CHECK(mpc.status() == Status::kInvalidConfig);
+    CHECK(finite_setpoint(sp));
+    CHECK(sp.thrust > 0.0);
+    const Eigen::Vector3d e = gust::euler_from_quaternion(sp.q_W_B);
+    CHECK(e(0) == Approx(0.0).margin(1e-12));
+    CHECK(e(1) == Approx(0.0).margin(1e-12));
+    CHECK(e(2) == Approx(0.4));  // holds the measured yaw
+    mpc.reset();
+  }
+  CHECK(mpc.compute(loop.input(&ref), nullptr) == Status::kInvalidConfig);
+}
+
+}  // namespace
+
+TEST_CASE("mpc controller: an invalid configuration runs nothing and says why",
+          "[mpc][controller][config]") {
+  CHECK(MpcController<double>().configured());
+  CHECK(SoftMpcController<double>().configured());
+  CHECK(SoftMpcController<double>().config().ocp.soft.enabled);
+  CHECK(MpcController<double>().validation().ok());
+  // The configuration's variant disagrees with the controller's type.
+  MpcControllerConfig<double> cfg;
+  cfg.ocp.soft.enabled = true;
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.mpc.soft.enabled");
+  check_invalid_controller<SoftMpcController<double>>(MpcControllerConfig<double>{},
+                                                      "mpc_controller.mpc.soft.enabled");
+  // Bad fields of the OCP and of the SQP options.
+  cfg = MpcControllerConfig<double>{};
+  cfg.ocp.thrust_max = 4.0;
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.mpc.thrust_min");
+  cfg = SoftMpcController<double>::default_config();
+  cfg.ocp.soft.e_max = -1.0;
+  check_invalid_controller<SoftMpcController<double>>(cfg, "e_max");
+  cfg = MpcControllerConfig<double>{};
+  cfg.sqp.backtrack = 2.0;
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.sqp_options.backtrack");
+  cfg = MpcControllerConfig<double>{};
+  cfg.ocp.mass = kNaN;  // the hover setpoint stays finite
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.mpc.mass");
+  cfg = MpcControllerConfig<double>{};
+  cfg.ocp.N = -3;
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.mpc.N");
+  cfg = MpcControllerConfig<double>{};
+  cfg.ocp.dare_max_iter = 2;
+  check_invalid_controller<MpcController<double>>(cfg, "mpc_controller.mpc.dare_max_iter");
+}
+
 // Every member must compile for float (microcontrollers).
 template class gust::mpc::SqpSolver<float, 0>;
 template class gust::mpc::SqpSolver<float, 2>;
 template class gust::mpc::MpcController<float>;
+template class gust::mpc::MpcController<float, 2>;
 template struct gust::mpc::OcpData<float, 2>;
 
 TEST_CASE("mpc: float controller runs and holds hover", "[mpc][float]") {

@@ -4,16 +4,18 @@
 // feed-forward is on), runs the SQP (real-time iteration or full SQP) and returns the attitude–
 // thrust setpoint: thrust m T [N] and q_W_B from (φ_ref, θ_ref) and the guidance's yaw
 // reference (the model holds the measured yaw; the yaw reference is passed through).
-// No clock inside: the solve time is measured only when a clock is injected.
+// One solver type per controller type: MpcController<Scalar> is the plain MPC and
+// SoftMpcController<Scalar> (NG = 2) the one with the soft cross-track constraint, so a user's
+// file instantiates only the variant it flies. No clock inside: the solve time is measured
+// only when a clock is injected. Nothing throws: an invalid configuration makes every call
+// return Status::kInvalidConfig with a level-hover setpoint.
 #pragma once
 
 #include <cmath>
-#include <optional>
 
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
-#include "gust/core/exceptions.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
 #include "gust/mpc/config.hpp"
@@ -25,7 +27,7 @@ namespace gust::mpc {
 
 template <typename Scalar = double>
 struct MpcControllerConfig {
-  /// The OCP; `ocp.soft.enabled` selects the soft-constrained variant (NG = 2).
+  /// The OCP; `ocp.soft.enabled` must match the controller type (true for SoftMpcController).
   MpcConfig<Scalar> ocp = MpcConfig<Scalar>::hummingbird();
   SqpOptions<Scalar> sqp{};
   /// Use the disturbance force estimate in the prediction model (and the references).
@@ -39,21 +41,43 @@ struct MpcControllerConfig {
   }
 };
 
-template <typename Scalar = double>
+/// The plain MPC (NG = 0) or, with NG = 2, the soft-constrained one (see SoftMpcController).
+template <typename Scalar = double, int NG = 0>
 class MpcController final : public PositionController<Scalar> {
  public:
   using VecX = Vec<Scalar, kNx>;
   using VecU = Vec<Scalar, kNu>;
+  using Solver = SqpSolver<Scalar, NG>;
+  using Config = MpcControllerConfig<Scalar>;
+  /// True for the soft-constrained variant.
+  static constexpr bool kSoft = NG > 0;
   /// Monotonic clock in seconds; `context` is passed through.
   using Clock = double (*)(void* context);
 
-  /// Throws std::invalid_argument naming the bad field.
-  explicit MpcController(const MpcControllerConfig<Scalar>& cfg = MpcControllerConfig<Scalar>{})
-      : cfg_(validated(cfg)), data0_(cfg_.ocp.N), data2_(cfg_.ocp.soft.enabled ? cfg_.ocp.N : 1) {
-    if (cfg_.ocp.soft.enabled)
-      soft_.emplace(cfg_.ocp, cfg_.sqp);
-    else
-      plain_.emplace(cfg_.ocp, cfg_.sqp);
+  /// Never throws. When validate(cfg) fails, configured() is false, validation() says why and
+  /// every compute() returns kInvalidConfig with a level-hover setpoint.
+  explicit MpcController(const Config& cfg = default_config()) noexcept
+      : cfg_(cfg), solver_(cfg.ocp, cfg.sqp), data_(solver_.horizon()) {}
+
+  /// The default configuration of this variant (`ocp.soft.enabled` set for NG = 2).
+  static Config default_config() noexcept {
+    Config c;
+    c.ocp.soft.enabled = NG > 0;
+    return c;
+  }
+  /// The constructor's checks: the OCP (whose `soft.enabled` must match NG), the SQP options
+  /// and the convergence of the terminal-weight DARE.
+  static Validation validate(const Config& cfg) noexcept {
+    Validation v("mpc_controller");
+    v.merge(Solver::validate(cfg.ocp, cfg.sqp));
+    return v;
+  }
+  bool configured() const noexcept { return solver_.configured(); }
+  /// Why the controller is not configured (recomputed; ok() when it is).
+  Validation validation() const noexcept {
+    Validation v("mpc_controller");
+    v.merge(solver_.validation());
+    return v;
   }
 
   void set_clock(Clock clock, void* context = nullptr) noexcept {
@@ -64,35 +88,29 @@ class MpcController final : public PositionController<Scalar> {
   Status compute(const ControllerInput<Scalar>& in, AttitudeThrustSetpoint<Scalar>* out) noexcept override {
     const double t_start = clock_ != nullptr ? clock_(clock_context_) : 0.0;
     stats_ = ControllerStats{};
-    Status status = Status::kOk;
+    if (!configured()) {
+      if (out != nullptr) hover(measured_yaw(in), out);
+      return status_ = Status::kInvalidConfig;
+    }
     if (out == nullptr) return status_ = Status::kInvalidArgument;
-    if (soft_)
-      status = run(*soft_, data2_, in, out);
-    else
-      status = run(*plain_, data0_, in, out);
+    const Status status = run(in, out);
     if (clock_ != nullptr) stats_.solve_time_s = clock_(clock_context_) - t_start;
     return status_ = status;
   }
 
   void reset() noexcept override {
-    if (soft_) soft_->reset();
-    if (plain_) plain_->reset();
+    solver_.reset();
     has_t_ = false;
     status_ = Status::kOk;
   }
 
-  const char* name() const noexcept override { return soft_ ? "mpc+slack" : "mpc"; }
+  const char* name() const noexcept override { return NG > 0 ? "mpc+slack" : "mpc"; }
   ControllerStats stats() const noexcept override { return stats_; }
   Status status() const noexcept { return status_; }
   /// The SQP's statistics of the last call (KKT residual parts, QP status, fallback kind).
-  const SqpStats<Scalar>& sqp_stats() const noexcept {
-    return soft_ ? soft_->stats() : plain_->stats();
-  }
-  const MpcControllerConfig<Scalar>& config() const noexcept { return cfg_; }
-
-  /// The solver of the plain (NG = 0) or soft-constrained (NG = 2) variant; null if not this one.
-  const SqpSolver<Scalar, 0>* plain_solver() const noexcept { return plain_ ? &*plain_ : nullptr; }
-  const SqpSolver<Scalar, 2>* soft_solver() const noexcept { return soft_ ? &*soft_ : nullptr; }
+  const SqpStats<Scalar>& sqp_stats() const noexcept { return solver_.stats(); }
+  const Config& config() const noexcept { return cfg_; }
+  const Solver& solver() const noexcept { return solver_; }
 
  private:
   static Scalar wrap_pi(Scalar a) noexcept {
@@ -102,17 +120,26 @@ class MpcController final : public PositionController<Scalar> {
     return a - Scalar(3.14159265358979323846);
   }
 
+  static Scalar measured_yaw(const ControllerInput<Scalar>& in) noexcept {
+    const Quat<Scalar>& q = in.state.q_W_B;
+    if (!q.coeffs().allFinite() || !(q.coeffs().norm() > Scalar(0.5))) return Scalar(0);
+    return euler_from_quaternion(q)(2);
+  }
+
+  // Level hover at `yaw`: m g within the thrust limits; from an invalid configuration the
+  // default vehicle's mass, so that the setpoint is finite whatever the configuration holds.
   void hover(Scalar yaw, AttitudeThrustSetpoint<Scalar>* out) const noexcept {
-    out->thrust = cfg_.ocp.mass * clamp(Scalar(kGravity), cfg_.ocp.thrust_min, cfg_.ocp.thrust_max);
+    const auto& ocp = cfg_.ocp;
+    out->thrust = configured() ? ocp.mass * clamp(Scalar(kGravity), ocp.thrust_min, ocp.thrust_max)
+                               : MpcConfig<Scalar>{}.mass * Scalar(kGravity);
     out->q_W_B = quaternion_from_euler(Vec3<Scalar>(Scalar(0), Scalar(0), std::isfinite(yaw) ? yaw : Scalar(0)));
     out->yaw_rate = Scalar(0);
   }
 
-  template <typename Solver, typename Data>
-  Status run(Solver& solver, Data& data, const ControllerInput<Scalar>& in,
-             AttitudeThrustSetpoint<Scalar>* out) noexcept {
-    const auto& s = in.state;
-    if (in.reference == nullptr) {
+  Status run(const ControllerInput<Scalar>& in, AttitudeThrustSetpoint<Scalar>* out) noexcept {
+    Solver& solver = solver_;
+    auto& data = data_;
+    const auto& s = in.state;    if (in.reference == nullptr) {
       hover(Scalar(0), out);
       return Status::kInvalidArgument;
     }
@@ -159,11 +186,9 @@ class MpcController final : public PositionController<Scalar> {
     return status;
   }
 
-  MpcControllerConfig<Scalar> cfg_;
-  OcpData<Scalar, 0> data0_;
-  OcpData<Scalar, 2> data2_;
-  std::optional<SqpSolver<Scalar, 0>> plain_;
-  std::optional<SqpSolver<Scalar, 2>> soft_;
+  Config cfg_;
+  Solver solver_;
+  OcpData<Scalar, NG> data_;
   ControllerStats stats_{};
   Status status_ = Status::kOk;
   Clock clock_ = nullptr;
@@ -171,5 +196,10 @@ class MpcController final : public PositionController<Scalar> {
   Scalar last_t_ = Scalar(0);
   bool has_t_ = false;
 };
+
+/// The MPC with the soft cross-track constraint ("MPC + slack", NG = 2): its configuration
+/// needs `ocp.soft.enabled = true` (the default_config() of this type has it).
+template <typename Scalar = double>
+using SoftMpcController = MpcController<Scalar, 2>;
 
 }  // namespace gust::mpc
