@@ -5,15 +5,16 @@
 // linearisation of the shooting model (computed once, at construction).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/mpc/config.hpp"
+#include "gust/mpc/detail/small_dense.hpp"
 #include "gust/mpc/model.hpp"
 
 namespace gust::mpc {
@@ -71,9 +72,50 @@ struct DareResult {
   Status status = Status::kNotInitialized;  ///< kOk, kMaxIter or kNotPositiveDefinite
 };
 
+namespace detail {
+
+// out += alpha · lhs · rhs (alpha = ±1) as plain loops that sum every entry in the order of
+// Eigen 3.4's blocked matrix-product kernel for doubles on two-lane packets without FMA (the
+// x86-64 baseline): in index order from the first product, except in the rows that kernel
+// takes one packet at a time (a lone row pair below the blocks of four rows) within the
+// blocks of four columns, where the first 8⌊K/8⌋ products go to two accumulators, even and
+// odd k, which are added before the remaining ones. See terminal_weight_dare() for why.
+template <typename Scalar, int R, int K, int C>
+void dare_product_add(const Mat<Scalar, R, K>& lhs, const Mat<Scalar, K, C>& rhs, Scalar alpha,
+                      Mat<Scalar, R, C>& out) noexcept {
+  constexpr int kPairBegin = (R / 4) * 4;
+  constexpr int kPairEnd = kPairBegin + ((R - kPairBegin) / 2) * 2;
+  constexpr int kCols4 = (C / 4) * 4;
+  constexpr int kPeeled = (K / 8) * 8;
+  for (int j = 0; j < C; ++j)
+    for (int i = 0; i < R; ++i) {
+      Scalar acc(0);
+      int k = 0;
+      if (i >= kPairBegin && i < kPairEnd && j < kCols4) {
+        Scalar odd(0);
+        for (; k < kPeeled; k += 2) {
+          acc += lhs(i, k) * rhs(k, j);
+          odd += lhs(i, k + 1) * rhs(k + 1, j);
+        }
+        acc += odd;
+      }
+      for (; k < K; ++k) acc += lhs(i, k) * rhs(k, j);
+      out(i, j) += acc * alpha;
+    }
+}
+
+}  // namespace detail
+
 /// P = Q + AᵀPA − AᵀPB (R + BᵀPB)⁻¹ BᵀPA iterated from P = Q to a fixed point, for the
 /// shooting model linearised at level hover (p = v = 0, φ = θ = ψ = 0, T = g, a_ext = 0).
 /// Yaw is uncontrolled and unweighted: its row and column of P stay zero.
+/// It runs once, at construction, in every file that builds a controller, so it is written as
+/// plain loops instead of Eigen's dense products and LLT, whose blocked kernels cost seconds of
+/// compile time and hundreds of MB of compiler memory per file. The loops do the arithmetic of
+/// those Eigen expressions in the same order (the products as dare_product_add(), the 3 × 3
+/// Cholesky factorisation and its two triangular solves as Eigen's LLT), so P is the same to the
+/// last bit as before on the x86-64 baseline: the Ipopt reference comparisons are sensitive to
+/// the last bit of P (Ipopt's L-BFGS path is).
 template <typename Scalar>
 DareResult<Scalar> terminal_weight_dare(const ShootingModel<Scalar>& model,
                                         const Vec<Scalar, kNx>& q_diag,
@@ -81,32 +123,86 @@ DareResult<Scalar> terminal_weight_dare(const ShootingModel<Scalar>& model,
                                         Scalar tol) {
   using MatXX = Mat<Scalar, kNx, kNx>;
   using MatXU = Mat<Scalar, kNx, kNu>;
+  using MatUX = Mat<Scalar, kNu, kNx>;
+  using MatUU = Mat<Scalar, kNu, kNu>;
   DareResult<Scalar> res;
   Vec<Scalar, kNx> x0 = Vec<Scalar, kNx>::Zero(), xn;
   const Vec<Scalar, kNu> u0(Scalar(kGravity), Scalar(0), Scalar(0));
   MatXX A;
   MatXU B;
   model.step(x0, u0, Vec3<Scalar>::Zero(), xn, A, B);
-  const MatXX Q = q_diag.asDiagonal();
-  const Mat<Scalar, kNu, kNu> R = r_diag.asDiagonal();
-  MatXX P = Q;
+  const MatXX At = A.transpose();
+  MatXX P = MatXX::Zero(), AtP, Pn;
+  for (int i = 0; i < kNx; ++i) P(i, i) = q_diag(i);
+  MatXU PB, AtPB;
+  MatUX PBt, K;
+  MatUU L;
   for (int it = 1; it <= max_iter; ++it) {
-    const MatXU PB = P * B;
-    const Mat<Scalar, kNu, kNu> S = R + B.transpose() * PB;
-    Eigen::LLT<Mat<Scalar, kNu, kNu>> llt(S);
-    if (llt.info() != Eigen::Success) {
-      res.status = Status::kNotPositiveDefinite;
-      res.iterations = it;
-      return res;
-    }
-    const Mat<Scalar, kNu, kNx> K = llt.solve(PB.transpose() * A);  // S⁻¹ BᵀPA
-    MatXX Pn = Q + A.transpose() * P * A - (A.transpose() * PB) * K;
-    const MatXX Pt = Pn.transpose();
-    Pn = Scalar(0.5) * (Pn + Pt);
-    const Scalar change = (Pn - P).cwiseAbs().maxCoeff();
-    P = Pn;
     res.iterations = it;
-    if (change <= tol * P.cwiseAbs().maxCoeff()) {
+    PB.setZero();
+    detail::dare_product_add(P, B, Scalar(1), PB);
+    // L: the Cholesky factor of R + BᵀPB (Eigen evaluates this small product coefficient-wise).
+    L = r_diag.asDiagonal();
+    L.noalias() += B.transpose().lazyProduct(PB);
+    for (int k = 0; k < kNu; ++k) {
+      Scalar d = L(k, k);
+      if (k > 0) {
+        Scalar sq = L(k, 0) * L(k, 0);
+        for (int c = 1; c < k; ++c) sq += L(k, c) * L(k, c);
+        d -= sq;
+      }
+      if (!(d > Scalar(0)) || !std::isfinite(d)) {
+        res.status = Status::kNotPositiveDefinite;
+        return res;
+      }
+      d = std::sqrt(d);
+      L(k, k) = d;
+      for (int r = k + 1; r < kNu; ++r) {
+        if (k > 0) {
+          Scalar acc = L(r, 0) * L(k, 0);
+          for (int c = 1; c < k; ++c) acc += L(r, c) * L(k, c);
+          L(r, k) -= acc;
+        }
+        L(r, k) /= d;
+      }
+    }
+    // K = (R + BᵀPB)⁻¹ BᵀPA = L⁻ᵀ L⁻¹ (PB)ᵀA: forward, then backward substitution.
+    PBt = PB.transpose();
+    K.setZero();
+    detail::dare_product_add(PBt, A, Scalar(1), K);
+    for (int i = 0; i < kNu; ++i) {
+      const Scalar a = Scalar(1) / L(i, i);
+      for (int j = 0; j < kNx; ++j) {
+        K(i, j) *= a;
+        for (int r = i + 1; r < kNu; ++r) K(r, j) -= K(i, j) * L(r, i);
+      }
+    }
+    for (int i = kNu - 1; i >= 0; --i) {
+      const Scalar a = Scalar(1) / L(i, i);
+      for (int j = 0; j < kNx; ++j) {
+        Scalar b(0);
+        for (int c = i + 1; c < kNu; ++c) b += L(c, i) * K(c, j);
+        K(i, j) = (K(i, j) - b) * a;
+      }
+    }
+    // Pn = Q + (AᵀP)A − (AᵀPB)K, symmetrised.
+    AtP.setZero();
+    detail::dare_product_add(At, P, Scalar(1), AtP);
+    AtPB.setZero();
+    detail::dare_product_add(At, PB, Scalar(1), AtPB);
+    Pn.setZero();
+    for (int i = 0; i < kNx; ++i) Pn(i, i) = q_diag(i);
+    detail::dare_product_add(AtP, A, Scalar(1), Pn);
+    detail::dare_product_add(AtPB, K, Scalar(-1), Pn);
+    detail::symmetrize(Pn);
+    Scalar change(0), scale(0);
+    for (int j = 0; j < kNx; ++j)
+      for (int i = 0; i < kNx; ++i) {
+        change = std::max(change, std::abs(Pn(i, j) - P(i, j)));
+        scale = std::max(scale, std::abs(Pn(i, j)));
+      }
+    P = Pn;
+    if (change <= tol * scale) {
       res.P = P;
       res.status = Status::kOk;
       return res;

@@ -279,7 +279,7 @@ class SqpSolver {
     Scalar J(0);
     for (int k = 0; k <= n_; ++k) {
       const VecX e = sol_.x[idx(k)] - data.x_ref[idx(k)];
-      J += k < n_ ? e.dot(q_.cwiseProduct(e)) : e.dot(P_ * e);
+      J += k < n_ ? e.dot(q_.cwiseProduct(e)) : e.dot(P_.lazyProduct(e));
       if (k < n_) {
         const VecU eu = sol_.u[idx(k)] - data.u_ref[idx(k)];
         J += eu.dot(r_.cwiseProduct(eu));
@@ -421,7 +421,7 @@ class SqpSolver {
       if (k >= 1) J += linearize_rows(data, k);
     }
     const VecX eN = sol_.x[idx(n_)] - data.x_ref[idx(n_)];
-    const VecX PeN = P_ * eN;
+    const VecX PeN = P_.lazyProduct(eN);
     qp_[n_].q = Scalar(2) * PeN;
     J += eN.dot(PeN) + linearize_rows(data, n_);
     sol_.stats.objective = J;
@@ -562,7 +562,7 @@ class SqpSolver {
       J += ex.dot(q_.cwiseProduct(ex)) + eu.dot(r_.cwiseProduct(eu));
     }
     const VecX eN = trial_.x[idx(n_)] - data.x_ref[idx(n_)];
-    J += eN.dot(P_ * eN);
+    J += eN.dot(P_.lazyProduct(eN));
     return J + mu_ * gap1;
   }
 

@@ -170,7 +170,7 @@ class ActiveSetQp {
               violation(sd, sol.x[kk](i), d.x_lb(i), d.x_ub(i), s.cx.lam[sd](i), rho), kNoSoft,
               Scalar(0), rho));
       if constexpr (NG > 0) {
-        s.row = d.C * sol.x[kk];
+        s.row.noalias() = d.C.lazyProduct(sol.x[kk]);
         if (k < n_) s.row.noalias() += d.D.lazyProduct(sol.u[kk]);
         s.cg.lam[0] = sol.lam_g_lb[kk];
         s.cg.lam[1] = sol.lam_g_ub[kk];
@@ -535,7 +535,7 @@ class ActiveSetQp {
         gu_.noalias() += d.S.lazyProduct(s.x_cur);
         g += du_.dot(gu_);
         tu_.noalias() = d.R.lazyProduct(du_);
-        tu_.noalias() += Scalar(2) * (d.S * dx_);
+        tu_.noalias() += Scalar(2) * d.S.lazyProduct(dx_);
         h += du_.dot(tu_);
       }
       if (k > 0) {

@@ -360,7 +360,7 @@ class InteriorPointQp {
         start_side(s.cx, 1, i, -s.x(i), g ? guess->lam_x_ub[kk](i) : none);
       }
       if constexpr (NG > 0) {
-        s.row = d.C * s.x;
+        s.row.noalias() = d.C.lazyProduct(s.x);
         if (k < n_) s.row.noalias() += d.D.lazyProduct(s.u);
         for (int sd = 0; sd < 2; ++sd)
           for (int j = 0; j < NG; ++j) {
@@ -416,7 +416,7 @@ class InteriorPointQp {
       Stage& s = st(k);
       const auto& d = qp[k];
       if constexpr (NG > 0) {
-        s.row = d.C * s.x;
+        s.row.noalias() = d.C.lazyProduct(s.x);
         if (k < n_) s.row.noalias() += d.D.lazyProduct(s.u);
         nu_g_ = s.cg.lam[1] - s.cg.lam[0] + s.nu_g;
         s.c_g = s.eq_g.cwiseProduct(s.row - s.beq_g);
@@ -574,7 +574,7 @@ class InteriorPointQp {
       side_step(s.cx, 1, (-r.x).eval(), affine);
     }
     if constexpr (NG > 0) {
-      s.drow = d.C * r.x;
+      s.drow.noalias() = d.C.lazyProduct(r.x);
       if (k < n_) s.drow.noalias() += d.D.lazyProduct(r.u);
       s.dnu_g = s.rho_g.cwiseProduct(s.eq_g.cwiseProduct(s.drow + s.c_g));
       for (int sd = 0; sd < 2; ++sd) {

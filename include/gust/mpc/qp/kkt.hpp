@@ -40,7 +40,7 @@ class KktEvaluator {
       const auto& lgl = sol.lam_g_lb[static_cast<size_t>(k)];
       const auto& lgu = sol.lam_g_ub[static_cast<size_t>(k)];
       nu_g_ = lgu - lgl;
-      row_ = d.C * x;
+      row_.noalias() = d.C.lazyProduct(x);
       if (k < N) {
         const auto& u = sol.u[static_cast<size_t>(k)];
         row_.noalias() += d.D.lazyProduct(u);
@@ -58,9 +58,9 @@ class KktEvaluator {
         r_eq = max(r_eq, dx_.template lpNorm<Eigen::Infinity>());
         box(u, d.u_lb, d.u_ub, sol.lam_u_lb[static_cast<size_t>(k)],
             sol.lam_u_ub[static_cast<size_t>(k)]);
-        obj += u.dot(d.S * x) + Scalar(0.5) * u.dot(d.R * u) + d.r.dot(u);
+        obj += u.dot(d.S.lazyProduct(x)) + Scalar(0.5) * u.dot(d.R.lazyProduct(u)) + d.r.dot(u);
       }
-      obj += Scalar(0.5) * x.dot(d.Q * x) + d.q.dot(x);
+      obj += Scalar(0.5) * x.dot(d.Q.lazyProduct(x)) + d.q.dot(x);
       if (k > 0) {
         // Stationarity in x_k (x_0 is a parameter).
         gx_ = d.q + sol.lam_x_ub[static_cast<size_t>(k)] - sol.lam_x_lb[static_cast<size_t>(k)] -
