@@ -17,6 +17,9 @@
 // inequalities, whose feasible set would have no interior: they are kept as equalities by a
 // proximal method of multipliers (the step's equation a'dz - dnu / rho = -(a'z - b)), which adds
 // the stage-local weight rho to the Newton system and converges to the exact equality.
+// All one-sided constraints of a stage (inputs, states, rows, slack bounds) live in one vector
+// per quantity, so that each elementwise update is one expression over the stage rather than one
+// per kind of constraint (which multiplied the code the compiler has to instantiate).
 #pragma once
 
 #include <algorithm>
@@ -38,34 +41,30 @@ namespace gust::mpc {
 
 namespace detail {
 
-/// Lower (index 0, y = v) and upper (index 1, y = -v) one-sided constraints on an M-vector.
-template <typename Scalar, int M>
-struct IpmSides {
-  Vec<Scalar, M> on[2];    ///< 1 for a present side (finite bound), 0 otherwise.
-  Vec<Scalar, M> bnd[2];   ///< Bound in y-coordinates: lb, -ub (0 when absent).
-  Vec<Scalar, M> t[2];     ///< Constraint slack, kept > 0 (1 when absent).
-  Vec<Scalar, M> lam[2];   ///< Multiplier, kept > 0 (0 when absent).
-  Vec<Scalar, M> w[2];     ///< lam / t.
-  Vec<Scalar, M> rp[2];    ///< Primal residual y - bnd - t.
-  Vec<Scalar, M> rc[2];    ///< Complementarity right-hand side of the current system.
-  Vec<Scalar, M> dt[2];
-  Vec<Scalar, M> dlam[2];
-  Vec<Scalar, M> dt_aff[2];
-  Vec<Scalar, M> dlam_aff[2];
-};
-
 template <typename Scalar, int NX, int NU, int NG>
 struct IpmStage {
-  IpmSides<Scalar, NU> cu;
-  IpmSides<Scalar, NX> cx;
-  IpmSides<Scalar, NG> cg;  ///< Row sides: y = +-(C x + D u) + s.
-  IpmSides<Scalar, NG> cs;  ///< Slack bounds s >= 0 of soft row sides.
-  Vec<Scalar, NX> x, pi;    ///< Current iterate.
+  // Layout of the stage's one-sided constraints y >= bnd in the side vectors; side 0 is the
+  // lower (y = v), side 1 the upper (y = -v) one: inputs, states, rows (y = +-(C x + D u) + s)
+  // and the bounds s >= 0 of soft row sides.
+  static constexpr int kU = 0, kX = NU, kG = NU + NX, kS = NU + NX + NG, NS = NU + NX + 2 * NG;
+  using VecS = Vec<Scalar, NS>;
+  VecS on[2];        ///< 1 for a present side (finite bound), 0 otherwise.
+  VecS bnd[2];       ///< Bound in y-coordinates: lb, -ub (0 when absent).
+  VecS t[2];         ///< Constraint slack, kept > 0 (1 when absent).
+  VecS lam[2];       ///< Multiplier, kept > 0 (0 when absent).
+  VecS w[2];         ///< lam / t.
+  VecS rp[2];        ///< Primal residual y - bnd - t.
+  VecS rc[2];        ///< Complementarity right-hand side of the current system.
+  VecS dt[2];
+  VecS dlam[2];
+  VecS dt_aff[2];
+  VecS dlam_aff[2];
+  Vec<Scalar, NX> x, pi;  ///< Current iterate.
   Vec<Scalar, NU> u;
   Vec<Scalar, NG> s[2];
   Vec<Scalar, NG> ds[2];
   Vec<Scalar, NG> row, drow;
-  Vec<Scalar, NU> rd_u;     ///< Stationarity residuals of the current iterate.
+  Vec<Scalar, NU> rd_u;   ///< Stationarity residuals of the current iterate.
   Vec<Scalar, NX> rd_x;
   Vec<Scalar, NG> rd_s[2];
   Vec<Scalar, NG> den[2];  ///< w + w_s + Z of soft sides.
@@ -196,6 +195,8 @@ class InteriorPointQp {
 
  private:
   using Stage = detail::IpmStage<Scalar, NX, NU, NG>;
+  using VecS = typename Stage::VecS;
+  static constexpr int kU = Stage::kU, kX = Stage::kX, kG = Stage::kG, kS = Stage::kS;
   Stage& st(int k) noexcept { return st_[static_cast<size_t>(k)]; }
   const Stage& st(int k) const noexcept { return st_[static_cast<size_t>(k)]; }
 
@@ -209,62 +210,61 @@ class InteriorPointQp {
     bool finite = true;
   };
 
+  // The sum of M entries of v from `off`, summed as Eigen sums an M-vector (the complementarity
+  // measure adds the kinds of constraints in a fixed order, one such sum each).
   template <int M>
-  static void setup_sides(detail::IpmSides<Scalar, M>& c, const Vec<Scalar, M>& lb,
-                          const Vec<Scalar, M>& ub, bool present) noexcept {
+  static Scalar segment_sum(const VecS& v, int off) noexcept {
+    if constexpr (M == 0) {
+      (void)v, (void)off;
+      return Scalar(0);
+    } else {
+      const Vec<Scalar, M> part = v.template segment<M>(off);
+      return part.sum();
+    }
+  }
+
+  // Sides of the bounds lb <= v <= ub of the M entries from `off`.
+  template <int M>
+  static void setup_bounds(Stage& s, int off, const Vec<Scalar, M>& lb, const Vec<Scalar, M>& ub,
+                           bool present) noexcept {
     for (int i = 0; i < M; ++i) {
       const bool l = present && std::isfinite(lb(i));
       const bool u = present && std::isfinite(ub(i));
-      c.on[0](i) = l ? Scalar(1) : Scalar(0);
-      c.on[1](i) = u ? Scalar(1) : Scalar(0);
-      c.bnd[0](i) = l ? lb(i) : Scalar(0);
-      c.bnd[1](i) = u ? -ub(i) : Scalar(0);
-    }
-    clear_steps(c);
-  }
-  template <int M>
-  static void clear_steps(detail::IpmSides<Scalar, M>& c) noexcept {
-    for (int sd = 0; sd < 2; ++sd) {
-      c.rp[sd].setZero();
-      c.rc[sd].setZero();
-      c.w[sd].setZero();
-      c.dt[sd].setZero();
-      c.dlam[sd].setZero();
-      c.dt_aff[sd].setZero();
-      c.dlam_aff[sd].setZero();
+      s.on[0](off + i) = l ? Scalar(1) : Scalar(0);
+      s.on[1](off + i) = u ? Scalar(1) : Scalar(0);
+      s.bnd[0](off + i) = l ? lb(i) : Scalar(0);
+      s.bnd[1](off + i) = u ? -ub(i) : Scalar(0);
     }
   }
 
   // Equality bounds leave the inequality sides (both marked absent).
   template <int M>
-  static void setup_eq(Vec<Scalar, M>& eq, Vec<Scalar, M>& beq, detail::IpmSides<Scalar, M>& c,
+  static void setup_eq(Vec<Scalar, M>& eq, Vec<Scalar, M>& beq, Stage& s, int off,
                        const Vec<Scalar, M>& lb, const Vec<Scalar, M>& ub, bool present) noexcept {
     for (int i = 0; i < M; ++i) {
       const bool e = present && std::isfinite(lb(i)) && lb(i) == ub(i);
       eq(i) = e ? Scalar(1) : Scalar(0);
       beq(i) = e ? lb(i) : Scalar(0);
       if (e) {
-        c.on[0](i) = c.on[1](i) = Scalar(0);
-        c.bnd[0](i) = c.bnd[1](i) = Scalar(0);
+        s.on[0](off + i) = s.on[1](off + i) = Scalar(0);
+        s.bnd[0](off + i) = s.bnd[1](off + i) = Scalar(0);
       }
     }
   }
 
-  // Slack and multiplier of a side from its current y: t = max(y - bnd, t_min), lam = mu0 / t,
-  // or the guess's multiplier when that is larger.
-  template <int M>
-  void start_side(detail::IpmSides<Scalar, M>& c, int sd, int i, Scalar y,
-                  Scalar lam_guess) noexcept {
-    if (c.on[sd](i) == Scalar(0)) {
-      c.t[sd](i) = Scalar(1);
-      c.lam[sd](i) = Scalar(0);
+  // Slack and multiplier of side entry i from its current y: t = max(y - bnd, t_min),
+  // lam = mu0 / t, or the guess's multiplier when that is larger.
+  void start_side(Stage& s, int sd, int i, Scalar y, Scalar lam_guess) noexcept {
+    if (s.on[sd](i) == Scalar(0)) {
+      s.t[sd](i) = Scalar(1);
+      s.lam[sd](i) = Scalar(0);
       return;
     }
-    const Scalar t = std::max(y - c.bnd[sd](i), kTmin);
+    const Scalar t = std::max(y - s.bnd[sd](i), kTmin);
     Scalar lam = opt_.ipm_mu0 / t;
     if (std::isfinite(lam_guess)) lam = std::max(lam, lam_guess);
-    c.t[sd](i) = t;
-    c.lam[sd](i) = lam;
+    s.t[sd](i) = t;
+    s.lam[sd](i) = lam;
   }
 
   void initialize(const VecX& x0, const Solution* guess) noexcept {
@@ -273,14 +273,20 @@ class InteriorPointQp {
     for (int k = 0; k <= n_; ++k) {
       Stage& s = st(k);
       const auto& d = qp[k];
-      setup_sides(s.cu, d.u_lb, d.u_ub, k < n_);
-      setup_sides(s.cx, d.x_lb, d.x_ub, k > 0);
-      setup_sides(s.cg, d.g_lb, d.g_ub, true);
-      clear_steps(s.cs);
+      setup_bounds(s, kU, d.u_lb, d.u_ub, k < n_);
+      setup_bounds(s, kX, d.x_lb, d.x_ub, k > 0);
+      setup_bounds(s, kG, d.g_lb, d.g_ub, true);
       for (int sd = 0; sd < 2; ++sd) {
+        s.rp[sd].setZero();
+        s.rc[sd].setZero();
+        s.w[sd].setZero();
+        s.dt[sd].setZero();
+        s.dlam[sd].setZero();
+        s.dt_aff[sd].setZero();
+        s.dlam_aff[sd].setZero();
         for (int j = 0; j < NG; ++j) {
-          s.cs.on[sd](j) = d.soft[static_cast<size_t>(j)] ? s.cg.on[sd](j) : Scalar(0);
-          s.cs.bnd[sd](j) = Scalar(0);
+          s.on[sd](kS + j) = d.soft[static_cast<size_t>(j)] ? s.on[sd](kG + j) : Scalar(0);
+          s.bnd[sd](kS + j) = Scalar(0);
         }
         s.s[sd].setZero();
         s.ds[sd].setZero();
@@ -290,8 +296,8 @@ class InteriorPointQp {
       }
       s.rd_u.setZero();
       s.rd_x.setZero();
-      setup_eq(s.eq_u, s.beq_u, s.cu, d.u_lb, d.u_ub, k < n_);
-      setup_eq(s.eq_x, s.beq_x, s.cx, d.x_lb, d.x_ub, k > 0);
+      setup_eq(s.eq_u, s.beq_u, s, kU, d.u_lb, d.u_ub, k < n_);
+      setup_eq(s.eq_x, s.beq_x, s, kX, d.x_lb, d.x_ub, k > 0);
       s.eq_g.setZero();
       s.beq_g.setZero();
       for (int j = 0; j < NG; ++j) {
@@ -299,9 +305,9 @@ class InteriorPointQp {
           continue;
         s.eq_g(j) = Scalar(1);
         s.beq_g(j) = d.g_lb(j);
-        s.cg.on[0](j) = s.cg.on[1](j) = Scalar(0);
-        s.cg.bnd[0](j) = s.cg.bnd[1](j) = Scalar(0);
-        s.cs.on[0](j) = s.cs.on[1](j) = Scalar(0);
+        s.on[0](kG + j) = s.on[1](kG + j) = Scalar(0);
+        s.bnd[0](kG + j) = s.bnd[1](kG + j) = Scalar(0);
+        s.on[0](kS + j) = s.on[1](kS + j) = Scalar(0);
       }
       for (int j = 0; j < NG; ++j) {
         Scalar n2 = d.C.row(j).squaredNorm();
@@ -352,12 +358,12 @@ class InteriorPointQp {
       const auto kk = static_cast<size_t>(k);
       const bool g = guess != nullptr;
       for (int i = 0; i < NU; ++i) {
-        start_side(s.cu, 0, i, s.u(i), g && k < n_ ? guess->lam_u_lb[kk](i) : none);
-        start_side(s.cu, 1, i, -s.u(i), g && k < n_ ? guess->lam_u_ub[kk](i) : none);
+        start_side(s, 0, kU + i, s.u(i), g && k < n_ ? guess->lam_u_lb[kk](i) : none);
+        start_side(s, 1, kU + i, -s.u(i), g && k < n_ ? guess->lam_u_ub[kk](i) : none);
       }
       for (int i = 0; i < NX; ++i) {
-        start_side(s.cx, 0, i, s.x(i), g ? guess->lam_x_lb[kk](i) : none);
-        start_side(s.cx, 1, i, -s.x(i), g ? guess->lam_x_ub[kk](i) : none);
+        start_side(s, 0, kX + i, s.x(i), g ? guess->lam_x_lb[kk](i) : none);
+        start_side(s, 1, kX + i, -s.x(i), g ? guess->lam_x_ub[kk](i) : none);
       }
       if constexpr (NG > 0) {
         s.row.noalias() = d.C.lazyProduct(s.x);
@@ -365,9 +371,9 @@ class InteriorPointQp {
         for (int sd = 0; sd < 2; ++sd)
           for (int j = 0; j < NG; ++j) {
             const Scalar y = sd == 0 ? s.row(j) : -s.row(j);
-            if (s.cs.on[sd](j) != Scalar(0)) {
+            if (s.on[sd](kS + j) != Scalar(0)) {
               // Soft rows start with the slack that puts the row kTmin inside its bound.
-              Scalar sl = std::max(s.cg.bnd[sd](j) - y, Scalar(0)) + kTmin;
+              Scalar sl = std::max(s.bnd[sd](kG + j) - y, Scalar(0)) + kTmin;
               if (g) {
                 const Scalar gs = sd == 0 ? guess->s_lb[kk](j) : guess->s_ub[kk](j);
                 if (std::isfinite(gs)) sl = std::max(sl, gs);
@@ -375,22 +381,47 @@ class InteriorPointQp {
               s.s[sd](j) = sl;
             }
             const Scalar lg = g ? (sd == 0 ? guess->lam_g_lb[kk](j) : guess->lam_g_ub[kk](j)) : none;
-            start_side(s.cg, sd, j, y + s.s[sd](j), lg);
-            start_side(s.cs, sd, j, s.s[sd](j), none);
-            if (s.cs.on[sd](j) != Scalar(0)) {
+            start_side(s, sd, kG + j, y + s.s[sd](j), lg);
+            start_side(s, sd, kS + j, s.s[sd](j), none);
+            if (s.on[sd](kS + j) != Scalar(0)) {
               // Split the slack's cost gradient Z s + z between the row's and the slack bound's
               // multipliers, so that the slack equation starts satisfied (a large exact-penalty
               // weight z would otherwise block the first steps).
               const Scalar Z = sd == 0 ? d.Z_lb(j) : d.Z_ub(j);
               const Scalar z = sd == 0 ? d.z_lb(j) : d.z_ub(j);
               const Scalar half = Scalar(0.5) * (Z * s.s[sd](j) + z);
-              if (half > std::max(s.cg.lam[sd](j), s.cs.lam[sd](j))) {
-                s.cg.lam[sd](j) = std::max(half, s.cg.lam[sd](j));
-                s.cs.lam[sd](j) = Z * s.s[sd](j) + z - s.cg.lam[sd](j);
-                if (s.cs.lam[sd](j) < opt_.ipm_mu0 / s.cs.t[sd](j)) s.cs.lam[sd](j) = opt_.ipm_mu0 / s.cs.t[sd](j);
+              Scalar& lam_g = s.lam[sd](kG + j);
+              Scalar& lam_s = s.lam[sd](kS + j);
+              if (half > std::max(lam_g, lam_s)) {
+                lam_g = std::max(half, lam_g);
+                lam_s = Z * s.s[sd](j) + z - lam_g;
+                if (lam_s < opt_.ipm_mu0 / s.t[sd](kS + j)) lam_s = opt_.ipm_mu0 / s.t[sd](kS + j);
               }
             }
           }
+      }
+    }
+  }
+
+  // y of both sides of stage k (into y_[0], y_[1]) from v = (u, x, row) and the slacks.
+  void side_values(int k, const Vec<Scalar, NU>& u, const VecX& x, const Vec<Scalar, NG>& row,
+                   const Vec<Scalar, NG>* s) noexcept {
+    for (int sd = 0; sd < 2; ++sd) {
+      const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);
+      VecS& y = y_[sd];
+      if (k < n_)
+        y.template segment<NU>(kU) = sign * u;
+      else
+        y.template segment<NU>(kU).setZero();
+      if (k > 0)
+        y.template segment<NX>(kX) = sign * x;
+      else
+        y.template segment<NX>(kX).setZero();
+      if constexpr (NG > 0) {
+        y.template segment<NG>(kG) = sign * row + s[sd];
+        y.template segment<NG>(kS) = s[sd];
+      } else {
+        (void)row, (void)s;
       }
     }
   }
@@ -403,46 +434,54 @@ class InteriorPointQp {
     Residuals r;
     Scalar comp_sum(0);
     Scalar m(0);
-    auto side = [&](auto& c, int sd, const auto& y) {
-      c.rp[sd] = c.on[sd].cwiseProduct(y - c.bnd[sd] - c.t[sd]);
-      r.prim = max(r.prim, c.rp[sd].template lpNorm<Eigen::Infinity>());
-      const auto tl = c.t[sd].cwiseProduct(c.lam[sd]);
-      r.comp = max(r.comp, tl.template lpNorm<Eigen::Infinity>());
-      comp_sum += tl.sum();
-      m += c.on[sd].sum();
-      r.lam_max = max(r.lam_max, c.lam[sd].template lpNorm<Eigen::Infinity>());
-    };
     for (int k = 0; k <= n_; ++k) {
       Stage& s = st(k);
       const auto& d = qp[k];
       if constexpr (NG > 0) {
         s.row.noalias() = d.C.lazyProduct(s.x);
         if (k < n_) s.row.noalias() += d.D.lazyProduct(s.u);
-        nu_g_ = s.cg.lam[1] - s.cg.lam[0] + s.nu_g;
+        nu_g_ = s.lam[1].template segment<NG>(kG) - s.lam[0].template segment<NG>(kG) + s.nu_g;
         s.c_g = s.eq_g.cwiseProduct(s.row - s.beq_g);
         r.prim = max(r.prim, s.c_g.template lpNorm<Eigen::Infinity>());
-        side(s.cg, 0, (s.row + s.s[0]).eval());
-        side(s.cg, 1, (s.s[1] - s.row).eval());
-        side(s.cs, 0, s.s[0]);
-        side(s.cs, 1, s.s[1]);
+      }
+      side_values(k, s.u, s.x, s.row, s.s);
+      for (int sd = 0; sd < 2; ++sd) {
+        s.rp[sd] = s.on[sd].cwiseProduct(y_[sd] - s.bnd[sd] - s.t[sd]);
+        r.prim = max(r.prim, s.rp[sd].template lpNorm<Eigen::Infinity>());
+        tl_[sd] = s.t[sd].cwiseProduct(s.lam[sd]);
+        r.comp = max(r.comp, tl_[sd].template lpNorm<Eigen::Infinity>());
+        m += s.on[sd].sum();
+        r.lam_max = max(r.lam_max, s.lam[sd].template lpNorm<Eigen::Infinity>());
+      }
+      // Rows, their slack bounds, inputs, states: the order in which the measure is summed.
+      comp_sum += segment_sum<NG>(tl_[0], kG);
+      comp_sum += segment_sum<NG>(tl_[1], kG);
+      comp_sum += segment_sum<NG>(tl_[0], kS);
+      comp_sum += segment_sum<NG>(tl_[1], kS);
+      if (k < n_) {
+        comp_sum += segment_sum<NU>(tl_[0], kU);
+        comp_sum += segment_sum<NU>(tl_[1], kU);
+      }
+      if (k > 0) {
+        comp_sum += segment_sum<NX>(tl_[0], kX);
+        comp_sum += segment_sum<NX>(tl_[1], kX);
+      }
+      if constexpr (NG > 0) {
         for (int sd = 0; sd < 2; ++sd) {
           for (int j = 0; j < NG; ++j) {
             const Scalar Z = sd == 0 ? d.Z_lb(j) : d.Z_ub(j);
             const Scalar z = sd == 0 ? d.z_lb(j) : d.z_ub(j);
-            s.rd_s[sd](j) = s.cs.on[sd](j) != Scalar(0)
-                                ? Z * s.s[sd](j) + z - s.cg.lam[sd](j) - s.cs.lam[sd](j)
-                                : Scalar(0);
-            if (s.cs.on[sd](j) != Scalar(0)) r.lam_scale = max(r.lam_scale, z);
+            const bool soft = s.on[sd](kS + j) != Scalar(0);
+            s.rd_s[sd](j) = soft ? Z * s.s[sd](j) + z - s.lam[sd](kG + j) - s.lam[sd](kS + j) : Scalar(0);
+            if (soft) r.lam_scale = max(r.lam_scale, z);
           }
           r.stat = max(r.stat, s.rd_s[sd].template lpNorm<Eigen::Infinity>());
         }
       }
       if (k < n_) {
-        side(s.cu, 0, s.u);
-        side(s.cu, 1, (-s.u).eval());
         s.c_u = s.eq_u.cwiseProduct(s.u - s.beq_u);
         r.prim = max(r.prim, s.c_u.template lpNorm<Eigen::Infinity>());
-        s.rd_u = d.r + s.cu.lam[1] - s.cu.lam[0] + s.nu_u;
+        s.rd_u = d.r + s.lam[1].template segment<NU>(kU) - s.lam[0].template segment<NU>(kU) + s.nu_u;
         s.rd_u.noalias() += d.R.lazyProduct(s.u);
         s.rd_u.noalias() += d.S.lazyProduct(s.x);
         s.rd_u.noalias() += d.B.transpose().lazyProduct(s.pi);
@@ -451,11 +490,10 @@ class InteriorPointQp {
         r.lam_scale = max(r.lam_scale, d.r.template lpNorm<Eigen::Infinity>());
       }
       if (k > 0) {
-        side(s.cx, 0, s.x);
-        side(s.cx, 1, (-s.x).eval());
         s.c_x = s.eq_x.cwiseProduct(s.x - s.beq_x);
         r.prim = max(r.prim, s.c_x.template lpNorm<Eigen::Infinity>());
-        s.rd_x = d.q + s.cx.lam[1] - s.cx.lam[0] + s.nu_x - st(k - 1).pi;
+        s.rd_x = d.q + s.lam[1].template segment<NX>(kX) - s.lam[0].template segment<NX>(kX) + s.nu_x -
+                 st(k - 1).pi;
         s.rd_x.noalias() += d.Q.lazyProduct(s.x);
         if (k < n_) {
           s.rd_x.noalias() += d.S.transpose().lazyProduct(s.u);
@@ -477,22 +515,15 @@ class InteriorPointQp {
     Stage& s = st(k);
     auto& r = rk_[k];
     const auto& d = (*qp_)[k];
-    auto weights = [](auto& c) {
-      for (int sd = 0; sd < 2; ++sd)
-        c.w[sd] = c.on[sd].cwiseProduct(c.lam[sd].cwiseQuotient(c.t[sd]));
-    };
-    weights(s.cu);
-    weights(s.cx);
-    weights(s.cg);
-    weights(s.cs);
-    r.diag_u = s.cu.w[0] + s.cu.w[1] + opt_.alm_rho * s.eq_u;
-    r.diag_x = s.cx.w[0] + s.cx.w[1] + opt_.alm_rho * s.eq_x;
+    for (int sd = 0; sd < 2; ++sd) s.w[sd] = s.on[sd].cwiseProduct(s.lam[sd].cwiseQuotient(s.t[sd]));
+    r.diag_u = s.w[0].template segment<NU>(kU) + s.w[1].template segment<NU>(kU) + opt_.alm_rho * s.eq_u;
+    r.diag_x = s.w[0].template segment<NX>(kX) + s.w[1].template segment<NX>(kX) + opt_.alm_rho * s.eq_x;
     for (int j = 0; j < NG; ++j) {
       Scalar W = s.eq_g(j) * s.rho_g(j);
       for (int sd = 0; sd < 2; ++sd) {
-        const Scalar w = s.cg.w[sd](j);
-        if (s.cs.on[sd](j) != Scalar(0)) {
-          const Scalar b = s.cs.w[sd](j) + (sd == 0 ? d.Z_lb(j) : d.Z_ub(j));
+        const Scalar w = s.w[sd](kG + j);
+        if (s.on[sd](kS + j) != Scalar(0)) {
+          const Scalar b = s.w[sd](kS + j) + (sd == 0 ? d.Z_lb(j) : d.Z_ub(j));
           s.den[sd](j) = w + b;
           W += w * b / s.den[sd](j);
         } else {
@@ -509,53 +540,34 @@ class InteriorPointQp {
   void set_rhs(int k, bool corrector, Scalar sigma_mu) noexcept {
     Stage& s = st(k);
     auto& r = rk_[k];
-    auto rhs = [&](auto& c) {
-      for (int sd = 0; sd < 2; ++sd) {
-        c.rc[sd] = -c.t[sd].cwiseProduct(c.lam[sd]);
-        if (corrector)
-          c.rc[sd] += c.on[sd].cwiseProduct(
-              (sigma_mu - c.dt_aff[sd].array() * c.dlam_aff[sd].array()).matrix());
-      }
-    };
-    rhs(s.cu);
-    rhs(s.cx);
-    rhs(s.cg);
-    rhs(s.cs);
+    for (int sd = 0; sd < 2; ++sd) {
+      s.rc[sd] = -s.t[sd].cwiseProduct(s.lam[sd]);
+      if (corrector)
+        s.rc[sd] += s.on[sd].cwiseProduct(
+            (sigma_mu - s.dt_aff[sd].array() * s.dlam_aff[sd].array()).matrix());
+    }
     // (rc - lam rp) / t, the "g" of each side.
-    auto gsd = [](const auto& c, int sd, int i) {
-      return (c.rc[sd](i) - c.lam[sd](i) * c.rp[sd](i)) / c.t[sd](i);
+    auto gsd = [&s](int sd, int i) {
+      return (s.rc[sd](i) - s.lam[sd](i) * s.rp[sd](i)) / s.t[sd](i);
     };
     // Equalities: the eliminated dnu = rho (a'dz + c) adds rho c to the gradient.
     r.lin_u = s.rd_u + opt_.alm_rho * s.c_u;
     r.lin_x = s.rd_x + opt_.alm_rho * s.c_x;
-    for (int i = 0; i < NU; ++i) r.lin_u(i) += -gsd(s.cu, 0, i) + gsd(s.cu, 1, i);
-    for (int i = 0; i < NX; ++i) r.lin_x(i) += -gsd(s.cx, 0, i) + gsd(s.cx, 1, i);
+    for (int i = 0; i < NU; ++i) r.lin_u(i) += -gsd(0, kU + i) + gsd(1, kU + i);
+    for (int i = 0; i < NX; ++i) r.lin_x(i) += -gsd(0, kX + i) + gsd(1, kX + i);
     for (int j = 0; j < NG; ++j) {
       Scalar l = s.rho_g(j) * s.c_g(j);
       for (int sd = 0; sd < 2; ++sd) {
         const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);
-        Scalar g = gsd(s.cg, sd, j);
-        if (s.cs.on[sd](j) != Scalar(0)) {
+        Scalar g = gsd(sd, kG + j);
+        if (s.on[sd](kS + j) != Scalar(0)) {
           // Eliminated slack: (Z + w + w_s) ds + w sigma dv = qs.
-          s.qs[sd](j) = -s.rd_s[sd](j) + g + gsd(s.cs, sd, j);
-          g -= s.cg.w[sd](j) * s.qs[sd](j) / s.den[sd](j);
+          s.qs[sd](j) = -s.rd_s[sd](j) + g + gsd(sd, kS + j);
+          g -= s.w[sd](kG + j) * s.qs[sd](j) / s.den[sd](j);
         }
         l -= sign * g;
       }
       r.lin_g(j) = l;
-    }
-  }
-
-  template <int M>
-  static void side_step(detail::IpmSides<Scalar, M>& c, int sd, const Vec<Scalar, M>& dy,
-                        bool affine) noexcept {
-    // dt = dy + rp,  dlam = (rc - lam dt) / t  (zero on absent sides).
-    c.dt[sd] = c.on[sd].cwiseProduct(dy + c.rp[sd]);
-    c.dlam[sd] = c.on[sd].cwiseProduct(
-        (c.rc[sd] - c.lam[sd].cwiseProduct(c.dt[sd])).cwiseQuotient(c.t[sd]));
-    if (affine) {
-      c.dt_aff[sd] = c.dt[sd];
-      c.dlam_aff[sd] = c.dlam[sd];
     }
   }
 
@@ -565,14 +577,6 @@ class InteriorPointQp {
     const auto& d = (*qp_)[k];
     if (k < n_) s.dnu_u = opt_.alm_rho * s.eq_u.cwiseProduct(r.u + s.c_u);
     if (k > 0) s.dnu_x = opt_.alm_rho * s.eq_x.cwiseProduct(r.x + s.c_x);
-    if (k < n_) {
-      side_step(s.cu, 0, r.u, affine);
-      side_step(s.cu, 1, (-r.u).eval(), affine);
-    }
-    if (k > 0) {
-      side_step(s.cx, 0, r.x, affine);
-      side_step(s.cx, 1, (-r.x).eval(), affine);
-    }
     if constexpr (NG > 0) {
       s.drow.noalias() = d.C.lazyProduct(r.x);
       if (k < n_) s.drow.noalias() += d.D.lazyProduct(r.u);
@@ -580,12 +584,19 @@ class InteriorPointQp {
       for (int sd = 0; sd < 2; ++sd) {
         const Scalar sign = sd == 0 ? Scalar(1) : Scalar(-1);
         for (int j = 0; j < NG; ++j)
-          s.ds[sd](j) = s.cs.on[sd](j) != Scalar(0)
-                            ? (s.qs[sd](j) - s.cg.w[sd](j) * sign * s.drow(j)) / s.den[sd](j)
+          s.ds[sd](j) = s.on[sd](kS + j) != Scalar(0)
+                            ? (s.qs[sd](j) - s.w[sd](kG + j) * sign * s.drow(j)) / s.den[sd](j)
                             : Scalar(0);
-        dy_ = sign * s.drow + s.ds[sd];
-        side_step(s.cg, sd, dy_, affine);
-        side_step(s.cs, sd, s.ds[sd], affine);
+      }
+    }
+    side_values(k, r.u, r.x, s.drow, s.ds);
+    // dt = dy + rp,  dlam = (rc - lam dt) / t  (zero on absent sides).
+    for (int sd = 0; sd < 2; ++sd) {
+      s.dt[sd] = s.on[sd].cwiseProduct(y_[sd] + s.rp[sd]);
+      s.dlam[sd] = s.on[sd].cwiseProduct((s.rc[sd] - s.lam[sd].cwiseProduct(s.dt[sd])).cwiseQuotient(s.t[sd]));
+      if (affine) {
+        s.dt_aff[sd] = s.dt[sd];
+        s.dlam_aff[sd] = s.dlam[sd];
       }
     }
   }
@@ -593,35 +604,27 @@ class InteriorPointQp {
   // Largest alpha <= a_max keeping t and lam non-negative.
   Scalar step_length(Scalar a_max) const noexcept {
     Scalar a = a_max;
-    auto sides = [&a](const auto& c) {
+    for (const Stage& s : st_)
       for (int sd = 0; sd < 2; ++sd)
-        for (int i = 0; i < c.t[sd].size(); ++i) {
-          if (c.dt[sd](i) < Scalar(0)) a = std::min(a, -c.t[sd](i) / c.dt[sd](i));
-          if (c.dlam[sd](i) < Scalar(0)) a = std::min(a, -c.lam[sd](i) / c.dlam[sd](i));
+        for (int i = 0; i < Stage::NS; ++i) {
+          if (s.dt[sd](i) < Scalar(0)) a = std::min(a, -s.t[sd](i) / s.dt[sd](i));
+          if (s.dlam[sd](i) < Scalar(0)) a = std::min(a, -s.lam[sd](i) / s.dlam[sd](i));
         }
-    };
-    for (const Stage& s : st_) {
-      sides(s.cu);
-      sides(s.cx);
-      sides(s.cg);
-      sides(s.cs);
-    }
     return a;
   }
 
-  Scalar complementarity_after(Scalar a) const noexcept {
+  Scalar complementarity_after(Scalar a) noexcept {
     Scalar sum(0), m(0);
-    auto sides = [&](const auto& c) {
-      for (int sd = 0; sd < 2; ++sd) {
-        sum += ((c.t[sd] + a * c.dt[sd]).array() * (c.lam[sd] + a * c.dlam[sd]).array()).sum();
-        m += c.on[sd].sum();
-      }
-    };
     for (const Stage& s : st_) {
-      sides(s.cu);
-      sides(s.cx);
-      sides(s.cg);
-      sides(s.cs);
+      for (int sd = 0; sd < 2; ++sd) {
+        tl_[sd] = ((s.t[sd] + a * s.dt[sd]).array() * (s.lam[sd] + a * s.dlam[sd]).array()).matrix();
+        m += s.on[sd].sum();
+      }
+      // Inputs, states, rows, slack bounds: the order in which the measure is summed.
+      for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NU>(tl_[sd], kU);
+      for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NX>(tl_[sd], kX);
+      for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NG>(tl_[sd], kG);
+      for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NG>(tl_[sd], kS);
     }
     return m > Scalar(0) ? sum / m : Scalar(0);
   }
@@ -629,19 +632,13 @@ class InteriorPointQp {
   void take_step(int k, Scalar a) noexcept {
     Stage& s = st(k);
     const auto& r = rk_[k];
-    auto upd = [a](auto& c) {
-      for (int sd = 0; sd < 2; ++sd) {
-        c.t[sd] += a * c.dt[sd];
-        c.lam[sd] += a * c.dlam[sd];
-        // Keep present sides strictly positive (rounding); absent ones stay at t=1, lam=0.
-        c.t[sd] = c.t[sd].cwiseMax(std::numeric_limits<Scalar>::min());
-        c.lam[sd] = c.lam[sd].cwiseMax(Scalar(0));
-      }
-    };
-    upd(s.cu);
-    upd(s.cx);
-    upd(s.cg);
-    upd(s.cs);
+    for (int sd = 0; sd < 2; ++sd) {
+      s.t[sd] += a * s.dt[sd];
+      s.lam[sd] += a * s.dlam[sd];
+      // Keep present sides strictly positive (rounding); absent ones stay at t=1, lam=0.
+      s.t[sd] = s.t[sd].cwiseMax(std::numeric_limits<Scalar>::min());
+      s.lam[sd] = s.lam[sd].cwiseMax(Scalar(0));
+    }
     if (k > 0) s.x += a * r.x;
     if (k < n_) {
       s.u += a * r.u;
@@ -661,15 +658,15 @@ class InteriorPointQp {
       if (k < n_) {
         sol.u[kk] = s.u;
         sol.pi[kk] = s.pi;
-        sol.lam_u_lb[kk] = s.cu.lam[0] + (-s.nu_u).cwiseMax(Scalar(0));
-        sol.lam_u_ub[kk] = s.cu.lam[1] + s.nu_u.cwiseMax(Scalar(0));
+        sol.lam_u_lb[kk] = s.lam[0].template segment<NU>(kU) + (-s.nu_u).cwiseMax(Scalar(0));
+        sol.lam_u_ub[kk] = s.lam[1].template segment<NU>(kU) + s.nu_u.cwiseMax(Scalar(0));
       }
-      sol.lam_x_lb[kk] = s.cx.lam[0] + (-s.nu_x).cwiseMax(Scalar(0));
-      sol.lam_x_ub[kk] = s.cx.lam[1] + s.nu_x.cwiseMax(Scalar(0));
-      sol.lam_g_lb[kk] = s.cg.lam[0] + (-s.nu_g).cwiseMax(Scalar(0));
-      sol.lam_g_ub[kk] = s.cg.lam[1] + s.nu_g.cwiseMax(Scalar(0));
-      sol.s_lb[kk] = s.cs.on[0].cwiseProduct(s.s[0]);
-      sol.s_ub[kk] = s.cs.on[1].cwiseProduct(s.s[1]);
+      sol.lam_x_lb[kk] = s.lam[0].template segment<NX>(kX) + (-s.nu_x).cwiseMax(Scalar(0));
+      sol.lam_x_ub[kk] = s.lam[1].template segment<NX>(kX) + s.nu_x.cwiseMax(Scalar(0));
+      sol.lam_g_lb[kk] = s.lam[0].template segment<NG>(kG) + (-s.nu_g).cwiseMax(Scalar(0));
+      sol.lam_g_ub[kk] = s.lam[1].template segment<NG>(kG) + s.nu_g.cwiseMax(Scalar(0));
+      sol.s_lb[kk] = s.on[0].template segment<NG>(kS).cwiseProduct(s.s[0]);
+      sol.s_ub[kk] = s.on[1].template segment<NG>(kS).cwiseProduct(s.s[1]);
     }
   }
 
@@ -680,7 +677,8 @@ class InteriorPointQp {
   detail::Riccati<Scalar, NX, NU, NG> rk_;
   std::vector<Stage> st_;
   const Problem* qp_ = nullptr;
-  Vec<Scalar, NG> nu_g_, dy_;
+  Vec<Scalar, NG> nu_g_;
+  VecS y_[2], tl_[2];  // scratch: side values or steps, and complementarity products
 };
 
 }  // namespace gust::mpc
