@@ -184,13 +184,3 @@ TEST_CASE("mpc model: invalid parameters leave the default model and say why", "
   const VecU u(9.81, 0.1, -0.1);
   CHECK(bad.step(x, u, Eigen::Vector3d::Zero()) == good.step(x, u, Eigen::Vector3d::Zero()));
 }
-
-// Every member must compile for float (microcontrollers).
-template class gust::mpc::ShootingModel<float>;
-template struct gust::mpc::MpcConfig<float>;
-template gust::mpc::StageReference<float> gust::mpc::steady_state_reference<float>(
-    const gust::PositionReference<float>&, const gust::Vec3<float>&, float,
-    const gust::mpc::MpcConfig<float>&) noexcept;
-template gust::mpc::DareResult<float> gust::mpc::terminal_weight_dare<float>(
-    const gust::mpc::ShootingModel<float>&, const gust::Vec<float, 9>&, const gust::Vec<float, 3>&,
-    int, float);

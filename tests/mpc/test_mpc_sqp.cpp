@@ -2,11 +2,14 @@
 // soft-constrained), several with active input bounds and active cross-track slacks; full SQP
 // must reach Ipopt's solution (max |u − u_Ipopt| ≤ 1e-5, objective within 1e-6 relative) with
 // an NLP KKT residual ≤ 1e-8; real-time iterations repeated on a fixed problem must converge to
-// the same point.
+// the same point. The SQP's robustness: fallbacks (NaN input, failed QP, exhausted plan, full
+// SQP at its iteration limit) and invalid configurations.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
+#include <string>
 
 #include "gust/mpc/sqp.hpp"
 #include "mpc_test_support.hpp"
@@ -16,11 +19,15 @@
 
 namespace {
 
+using gust::Status;
+using gust::mpc::FallbackKind;
 using gust::mpc::MpcConfig;
 using gust::mpc::OcpData;
 using gust::mpc::SqpMode;
 using gust::mpc::SqpOptions;
 using gust::mpc::SqpSolver;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 MpcConfig<double> config_for(int NG) {
   auto cfg = MpcConfig<double>::hummingbird();
@@ -196,4 +203,148 @@ TEST_CASE("mpc sqp: one RTI from the converged solution stays there", "[mpc][sqp
   double du = 0;
   for (size_t k = 0; k < u_full.size(); ++k) du = std::max(du, (sqp.solution().u[k] - u_full[k]).cwiseAbs().maxCoeff());
   CHECK(du <= 1e-9);
+}
+
+TEST_CASE("mpc sqp: fallbacks to the shifted previous solution, then to hover", "[mpc][sqp][fallback]") {
+  auto cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  gust::mpc::SqpSolver<double, 0> sqp(cfg);
+  gust::mpc::OcpData<double, 0> data(cfg.N);
+  gust_test::Rng rng(622);
+  const auto in = gust_test::random_instance(rng, 1);
+  gust_test::fill_data(in, cfg, data);
+  // No previous solution: hover.
+  data.a_ext.x() = kNaN;
+  CHECK(sqp.step(data, in.x0) == Status::kNanInput);
+  CHECK(sqp.stats().fallback == FallbackKind::kHover);
+  CHECK(sqp.first_input().isApprox(gust::Vec<double, 3>(9.81, 0, 0)));
+  // A good call, then NaN: the plan advanced by its age.
+  gust_test::fill_data(in, cfg, data);
+  REQUIRE(sqp.step(data, in.x0) == Status::kOk);
+  const auto plan = sqp.solution().u;
+  for (int age = 1; age <= 3; ++age) {
+    sqp.shift(1.0, data.a_ext);
+    CHECK(sqp.step(data, gust::Vec<double, 9>::Constant(kNaN)) == Status::kNanInput);
+    CHECK(sqp.stats().fallback == FallbackKind::kShiftedPrevious);
+    CHECK(sqp.first_input() == plan[static_cast<size_t>(age)]);
+  }
+  // A failing QP (iteration limit 1, no IPM fallback) from a cold start far away.
+  auto opt = sqp.options();
+  opt.qp.max_iter_active_set = 1;
+  opt.qp.fallback_to_ipm = false;
+  REQUIRE(sqp.set_options(opt) == Status::kOk);
+  sqp.reset();
+  gust::Vec<double, 9> far = in.x0;
+  far.segment<3>(0) += Eigen::Vector3d(8, -8, 5);
+  CHECK(sqp.step(data, far) == Status::kQpFailure);
+  CHECK(sqp.stats().qp_status == Status::kMaxIter);
+  CHECK(sqp.stats().fallback == FallbackKind::kHover);
+  CHECK(sqp.first_input().allFinite());
+  // The plan runs out after N intervals.
+  opt = gust::mpc::SqpOptions<double>{};
+  REQUIRE(sqp.set_options(opt) == Status::kOk);
+  sqp.reset();
+  REQUIRE(sqp.step(data, in.x0) == Status::kOk);
+  for (int age = 1; age <= cfg.N; ++age) {
+    sqp.shift(1.0, data.a_ext);
+    sqp.step(data, gust::Vec<double, 9>::Constant(kNaN));
+  }
+  CHECK(sqp.stats().fallback == FallbackKind::kHover);
+  // ... and a good call recovers.
+  CHECK(sqp.step(data, in.x0) == Status::kOk);
+  CHECK(sqp.stats().fallback == FallbackKind::kNone);
+}
+
+TEST_CASE("mpc sqp: full SQP that hits its iteration limit reports it and falls back",
+          "[mpc][sqp][fallback]") {
+  auto cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  gust::mpc::SqpOptions<double> opt;
+  opt.mode = SqpMode::kFull;
+  opt.max_iter = 1;
+  gust::mpc::SqpSolver<double, 0> sqp(cfg, opt);
+  gust::mpc::OcpData<double, 0> data(cfg.N);
+  gust_test::Rng rng(623);
+  const auto in = gust_test::random_instance(rng, 1);
+  gust_test::fill_data(in, cfg, data);
+  CHECK(sqp.step(data, in.x0) == Status::kMaxIter);
+  CHECK(sqp.stats().fallback == FallbackKind::kHover);
+  opt.accept_unconverged = true;
+  REQUIRE(sqp.set_options(opt) == Status::kOk);
+  sqp.reset();
+  CHECK(sqp.step(data, in.x0) == Status::kMaxIter);
+  CHECK(sqp.stats().fallback == FallbackKind::kNone);
+  CHECK(sqp.stats().iterations == 1);
+}
+
+namespace {
+
+// An SqpSolver built from an invalid configuration: not configured, says why (the same message
+// as the static check), runs nothing and outputs level hover.
+template <typename Solver>
+void check_invalid_solver(const Solver& built, const gust::Validation& expected, const char* field) {
+  Solver sqp = built;
+  INFO("expected a message naming " << field << ", got: " << sqp.validation().c_str());
+  CHECK_FALSE(sqp.configured());
+  CHECK_FALSE(expected.ok());
+  CHECK(sqp.validation().message() == expected.message());
+  CHECK_THAT(std::string(sqp.validation().message()), Catch::Contains(field));
+  typename Solver::Data data(20);
+  const gust::Vec<double, 9> x0 = gust::Vec<double, 9>::Zero();
+  CHECK(sqp.step(data, x0) == Status::kInvalidConfig);
+  CHECK(sqp.prepare(data) == Status::kInvalidConfig);
+  CHECK(sqp.feedback(x0) == Status::kInvalidConfig);
+  CHECK(sqp.solve(data, x0) == Status::kInvalidConfig);
+  CHECK(sqp.stats().status == Status::kInvalidConfig);
+  CHECK(sqp.first_input().allFinite());
+  CHECK(sqp.first_input()(1) == 0.0);
+  CHECK(sqp.first_input()(2) == 0.0);
+  CHECK(sqp.set_options(gust::mpc::SqpOptions<double>{}) == Status::kInvalidConfig);
+}
+
+}  // namespace
+
+TEST_CASE("mpc config: validation names the bad field", "[mpc][config]") {
+  using Solver = gust::mpc::SqpSolver<double>;
+  using SoftSolver = gust::mpc::SqpSolver<double, 2>;
+  auto cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  CHECK(cfg.validate().ok());
+  CHECK(Solver(cfg).configured());
+  CHECK(Solver(cfg).validation().ok());
+  cfg.thrust_max = 4.0;
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "thrust_min");
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.model.tau_roll = -1;
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "tau_roll");
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.N = 0;  // never sizes a buffer from it
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "mpc.N");
+  CHECK(Solver(cfg).horizon() == 1);
+  gust::mpc::SqpOptions<double> opt;
+  opt.backtrack = 2.0;
+  check_invalid_solver(Solver(gust::mpc::MpcConfig<double>{}, opt),
+                       Solver::validate(gust::mpc::MpcConfig<double>{}, opt), "backtrack");
+  // Soft rows without soft.enabled, and soft.enabled without soft rows.
+  check_invalid_solver(SoftSolver(gust::mpc::MpcConfig<double>{}),
+                       SoftSolver::validate(gust::mpc::MpcConfig<double>{}), "mpc.soft.enabled");
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.soft.enabled = true;
+  CHECK(SoftSolver(cfg).configured());
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "mpc.soft.enabled");
+  // Data from an invalid horizon: sized for N = 1, rejected by the solver.
+  const gust::mpc::OcpData<double, 0> bad_data(0);
+  CHECK_FALSE(bad_data.configured());
+  CHECK_THAT(std::string(bad_data.validation().message()), Catch::Contains("ocp_dims.N"));
+  CHECK(bad_data.horizon() == 1);
+  {
+    cfg = gust::mpc::MpcConfig<double>::hummingbird();
+    cfg.N = 1;
+    Solver one(cfg);
+    REQUIRE(one.configured());
+    CHECK(one.prepare(bad_data) == Status::kInvalidConfig);
+    CHECK(one.feedback(gust::Vec<double, 9>::Zero()) == Status::kInvalidConfig);
+    CHECK(one.first_input().allFinite());
+  }
+  // A terminal-weight DARE that does not converge.
+  cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  cfg.dare_max_iter = 1;
+  check_invalid_solver(Solver(cfg), Solver::validate(cfg), "dare_max_iter");
 }

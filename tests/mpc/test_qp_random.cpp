@@ -2,10 +2,14 @@
 // (stable and unstable dynamics, PD and PSD state costs, active / weakly active / duplicate /
 // equal bounds, soft rows active and inactive, unbounded sides): both algorithms must satisfy
 // the KKT conditions to 1e-9 (scaled, evaluated on the dense form by qp_test::dense_kkt, not
-// by the solver's own evaluator) and reproduce the dense reference solution.
+// by the solver's own evaluator) and reproduce the dense reference solution. On the same small
+// random QPs (one solver type for the file): infeasible and non-finite data give a clear status
+// and a NaN-free solution and leave the solver usable; data the QP never reads is not checked;
+// negative penalties, invalid options and dims are rejected.
 #include <catch2/catch.hpp>
 
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -193,4 +197,170 @@ TEST_CASE("QP: random structured QPs match a dense reference, both algorithms", 
   CHECK(references >= 100);
   CHECK(soft_active > 0);
   CHECK(weak > 0);
+}
+
+namespace {
+
+// The robustness cases below share the solver type of the comparison above.
+constexpr int kNx = NX, kNu = NU, kNg = NG;
+using gust::Status;
+using gust::mpc::QpAlgorithm;
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+Options options_for(QpAlgorithm a) {
+  Options o;
+  o.algorithm = a;
+  return o;
+}
+
+// A random, feasible test instance (fixed seed per call site).
+void make_instance(unsigned seed, Qp& qp, X& x0) {
+  std::mt19937 rng(seed);
+  qp_test::GenConfig g;
+  qp_test::random_qp(rng, g, qp, x0);
+}
+
+}  // namespace
+
+TEST_CASE("QP: infeasible problems report kInfeasible with a finite solution", "[qp]") {
+  for (auto alg : {QpAlgorithm::kInteriorPoint, QpAlgorithm::kActiveSet}) {
+    INFO("algorithm " << gust::mpc::to_string(alg));
+    Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{4}, options_for(alg));
+    Solution sol(4);
+    Qp qp(4);
+    X x0;
+    SECTION("crossed bounds") {
+      make_instance(1, qp, x0);
+      qp[2].u_lb(0) = 1.0;
+      qp[2].u_ub(0) = 0.0;
+      CHECK(solver.solve(qp, x0, sol) == Status::kInfeasible);
+      CHECK(sol.all_finite());
+    }
+    SECTION("bounds that the dynamics cannot meet") {
+      // x_1 = A x0 + B u0 + b with |u0| <= 1 cannot reach a state bound far away.
+      make_instance(2, qp, x0);
+      qp[0].u_lb.setConstant(-1.0);
+      qp[0].u_ub.setConstant(1.0);
+      const double reach = (qp[0].A * x0 + qp[0].b).cwiseAbs().maxCoeff() +
+                           qp[0].B.cwiseAbs().rowwise().sum().maxCoeff();
+      qp[1].x_lb(0) = reach + 10.0;
+      const Status st = solver.solve(qp, x0, sol);
+      INFO("status " << gust::to_string(st));
+      CHECK(st == Status::kInfeasible);
+      CHECK(sol.all_finite());
+    }
+    // The solver is usable for the next (feasible) problem.
+    Qp good(4);
+    X g0;
+    make_instance(3, good, g0);
+    CHECK(solver.solve(good, g0, sol) == Status::kOk);
+    CHECK(sol.stats.res_stat <= solver.options().tol_stat);
+  }
+}
+
+TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[qp]") {
+  for (auto alg : {QpAlgorithm::kInteriorPoint, QpAlgorithm::kActiveSet}) {
+    INFO("algorithm " << gust::mpc::to_string(alg));
+    Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{5}, options_for(alg));
+    Solution sol(5);
+    Qp qp(5);
+    X x0;
+    make_instance(4, qp, x0);
+    REQUIRE(solver.solve(qp, x0, sol) == Status::kOk);
+    const int where = GENERATE(0, 1, 2, 3, 4, 5, 6);
+    Qp bad = qp;
+    X bx0 = x0;
+    switch (where) {
+      case 0: bad[1].Q(0, 1) = kNan; break;
+      case 1: bad[2].A(2, 0) = std::numeric_limits<double>::infinity(); break;
+      case 2: bad[0].r(1) = kNan; break;
+      case 3: bad[3].u_lb(0) = kNan; break;
+      case 4: bad[5].C(1, 2) = kNan; break;
+      case 5: bx0(1) = kNan; break;
+      case 6: bad[4].soft[0] = true, bad[4].z_ub(0) = kNan; break;
+    }
+    INFO("case " << where);
+    CHECK(solver.solve(bad, bx0, sol) == Status::kNanInput);
+    CHECK(sol.all_finite());
+    CHECK(sol.stats.status == Status::kNanInput);
+    // Usable afterwards, and the same answer as before.
+    CHECK(solver.solve(qp, x0, sol) == Status::kOk);
+    CHECK(sol.stats.res_comp <= solver.options().tol_comp);
+  }
+}
+
+TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
+  Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
+  Solution sol(3);
+  Qp qp(3);
+  X x0;
+  make_instance(5, qp, x0);
+  qp[3].A(0, 0) = kNan;  // no dynamics after the last stage
+  qp[3].R(0, 0) = kNan;  // no input at stage N
+  qp[0].x_lb(0) = kNan;  // x_0 is a parameter
+  CHECK(solver.solve(qp, x0, sol) == Status::kOk);
+}
+
+TEST_CASE("QP: negative slack penalties are invalid arguments", "[qp]") {
+  Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
+  Solution sol(3);
+  Qp qp(3);
+  X x0;
+  make_instance(6, qp, x0);
+  qp[1].soft[0] = true;
+  qp[1].Z_lb(0) = -1.0;
+  CHECK(solver.solve(qp, x0, sol) == Status::kInvalidArgument);
+  CHECK(sol.all_finite());
+}
+
+namespace {
+
+// A solver built from invalid dims or options: not configured, says why, runs nothing.
+void check_invalid_solver(const Solver& s, const char* field) {
+  INFO("expected a message naming " << field << ", got: " << s.validation().c_str());
+  CHECK_FALSE(s.configured());
+  CHECK_THAT(std::string(s.validation().message()), Catch::Contains(field));
+  CHECK(s.horizon() == 1);  // nothing sized from invalid dims
+  Solver solver = s;
+  Qp qp(3);
+  X x0;
+  make_instance(7, qp, x0);
+  Solution sol(3);
+  CHECK(solver.prepare(qp) == Status::kInvalidConfig);
+  CHECK(solver.solve(x0, sol) == Status::kInvalidConfig);
+  CHECK(solver.solve(qp, x0, sol) == Status::kInvalidConfig);
+  CHECK(sol.stats.status == Status::kInvalidConfig);
+  CHECK(sol.all_finite());
+  CHECK(solver.set_options(Options{}) == Status::kInvalidConfig);
+}
+
+}  // namespace
+
+TEST_CASE("QP: options and dims are validated", "[qp]") {
+  Options o;
+  o.tol_stat = -1.0;
+  check_invalid_solver(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{3}, o), "qp_options.tol_stat");
+  check_invalid_solver(Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}), "qp_dims.N");
+  CHECK(Solver::validate(gust::mpc::QpDims<kNx, kNu, kNg>{0}, Options{}).message() ==
+        Solver(gust::mpc::QpDims<kNx, kNu, kNg>{0}).validation().message());
+  // Problems from invalid dims: one stage pair, rejected by the solver.
+  const Qp bad(0);
+  CHECK_FALSE(bad.configured());
+  CHECK_THAT(std::string(bad.validation().message()), Catch::Contains("qp_dims.N"));
+  CHECK(bad.horizon() == 1);
+  CHECK(gust::mpc::check_problem(bad) == Status::kInvalidConfig);
+  Solver s(gust::mpc::QpDims<kNx, kNu, kNg>{3});
+  CHECK(s.configured());
+  CHECK(s.validation().ok());
+  {
+    Solver s1(gust::mpc::QpDims<kNx, kNu, kNg>{1});
+    Solution sol1(1);
+    X x0 = X::Zero();
+    CHECK(s1.solve(bad, x0, sol1) == Status::kInvalidConfig);
+    CHECK(sol1.all_finite());
+  }
+  CHECK(s.set_options(o) == Status::kInvalidArgument);
+  o.max_refinement = -2;
+  o.tol_stat = 1e-8;
+  CHECK_FALSE(o.validate().ok());
 }
