@@ -18,8 +18,9 @@
 // proximal method of multipliers (the step's equation a'dz - dnu / rho = -(a'z - b)), which adds
 // the stage-local weight rho to the Newton system and converges to the exact equality.
 // All one-sided constraints of a stage (inputs, states, rows, slack bounds) live in one vector
-// per quantity, so that each elementwise update is one expression over the stage rather than one
-// per kind of constraint (which multiplied the code the compiler has to instantiate).
+// per quantity, and their elementwise updates are plain loops over it: one Eigen expression
+// type per update and kind of constraint was most of what a file building a controller made the
+// compiler instantiate for this fallback solver.
 #pragma once
 
 #include <algorithm>
@@ -277,13 +278,9 @@ class InteriorPointQp {
       setup_bounds(s, kX, d.x_lb, d.x_ub, k > 0);
       setup_bounds(s, kG, d.g_lb, d.g_ub, true);
       for (int sd = 0; sd < 2; ++sd) {
-        s.rp[sd].setZero();
-        s.rc[sd].setZero();
-        s.w[sd].setZero();
-        s.dt[sd].setZero();
-        s.dlam[sd].setZero();
-        s.dt_aff[sd].setZero();
-        s.dlam_aff[sd].setZero();
+        for (int i = 0; i < Stage::NS; ++i)
+          s.rp[sd](i) = s.rc[sd](i) = s.w[sd](i) = s.dt[sd](i) = s.dlam[sd](i) = s.dt_aff[sd](i) =
+              s.dlam_aff[sd](i) = Scalar(0);
         for (int j = 0; j < NG; ++j) {
           s.on[sd](kS + j) = d.soft[static_cast<size_t>(j)] ? s.on[sd](kG + j) : Scalar(0);
           s.bnd[sd](kS + j) = Scalar(0);
@@ -335,6 +332,9 @@ class InteriorPointQp {
         }
       }
     }
+    sides_ = Scalar(0);
+    for (const Stage& s : st_)
+      for (int sd = 0; sd < 2; ++sd) sides_ += s.on[sd].sum();
     // Primal start: the guess's inputs (or zero), clipped to the bounds, and the states they
     // produce, so that every iterate satisfies the dynamics.
     st(0).x = x0;
@@ -433,7 +433,6 @@ class InteriorPointQp {
     const Problem& qp = *qp_;
     Residuals r;
     Scalar comp_sum(0);
-    Scalar m(0);
     for (int k = 0; k <= n_; ++k) {
       Stage& s = st(k);
       const auto& d = qp[k];
@@ -446,11 +445,12 @@ class InteriorPointQp {
       }
       side_values(k, s.u, s.x, s.row, s.s);
       for (int sd = 0; sd < 2; ++sd) {
-        s.rp[sd] = s.on[sd].cwiseProduct(y_[sd] - s.bnd[sd] - s.t[sd]);
+        for (int i = 0; i < Stage::NS; ++i) {
+          s.rp[sd](i) = s.on[sd](i) * ((y_[sd](i) - s.bnd[sd](i)) - s.t[sd](i));
+          tl_[sd](i) = s.t[sd](i) * s.lam[sd](i);
+        }
         r.prim = max(r.prim, s.rp[sd].template lpNorm<Eigen::Infinity>());
-        tl_[sd] = s.t[sd].cwiseProduct(s.lam[sd]);
         r.comp = max(r.comp, tl_[sd].template lpNorm<Eigen::Infinity>());
-        m += s.on[sd].sum();
         r.lam_max = max(r.lam_max, s.lam[sd].template lpNorm<Eigen::Infinity>());
       }
       // Rows, their slack bounds, inputs, states: the order in which the measure is summed.
@@ -504,7 +504,7 @@ class InteriorPointQp {
         r.lam_scale = max(r.lam_scale, d.q.template lpNorm<Eigen::Infinity>());
       }
     }
-    r.mu = m > Scalar(0) ? comp_sum / m : Scalar(0);
+    r.mu = sides_ > Scalar(0) ? comp_sum / sides_ : Scalar(0);
     r.finite = std::isfinite(r.stat) && std::isfinite(r.prim) && std::isfinite(r.comp) &&
                std::isfinite(r.lam_max);
     return r;
@@ -515,9 +515,12 @@ class InteriorPointQp {
     Stage& s = st(k);
     auto& r = rk_[k];
     const auto& d = (*qp_)[k];
-    for (int sd = 0; sd < 2; ++sd) s.w[sd] = s.on[sd].cwiseProduct(s.lam[sd].cwiseQuotient(s.t[sd]));
-    r.diag_u = s.w[0].template segment<NU>(kU) + s.w[1].template segment<NU>(kU) + opt_.alm_rho * s.eq_u;
-    r.diag_x = s.w[0].template segment<NX>(kX) + s.w[1].template segment<NX>(kX) + opt_.alm_rho * s.eq_x;
+    for (int sd = 0; sd < 2; ++sd)
+      for (int i = 0; i < Stage::NS; ++i) s.w[sd](i) = s.on[sd](i) * (s.lam[sd](i) / s.t[sd](i));
+    for (int i = 0; i < NU; ++i)
+      r.diag_u(i) = (s.w[0](kU + i) + s.w[1](kU + i)) + opt_.alm_rho * s.eq_u(i);
+    for (int i = 0; i < NX; ++i)
+      r.diag_x(i) = (s.w[0](kX + i) + s.w[1](kX + i)) + opt_.alm_rho * s.eq_x(i);
     for (int j = 0; j < NG; ++j) {
       Scalar W = s.eq_g(j) * s.rho_g(j);
       for (int sd = 0; sd < 2; ++sd) {
@@ -541,10 +544,10 @@ class InteriorPointQp {
     Stage& s = st(k);
     auto& r = rk_[k];
     for (int sd = 0; sd < 2; ++sd) {
-      s.rc[sd] = -s.t[sd].cwiseProduct(s.lam[sd]);
+      for (int i = 0; i < Stage::NS; ++i) s.rc[sd](i) = -(s.t[sd](i) * s.lam[sd](i));
       if (corrector)
-        s.rc[sd] += s.on[sd].cwiseProduct(
-            (sigma_mu - s.dt_aff[sd].array() * s.dlam_aff[sd].array()).matrix());
+        for (int i = 0; i < Stage::NS; ++i)
+          s.rc[sd](i) += s.on[sd](i) * (sigma_mu - s.dt_aff[sd](i) * s.dlam_aff[sd](i));
     }
     // (rc - lam rp) / t, the "g" of each side.
     auto gsd = [&s](int sd, int i) {
@@ -592,8 +595,10 @@ class InteriorPointQp {
     side_values(k, r.u, r.x, s.drow, s.ds);
     // dt = dy + rp,  dlam = (rc - lam dt) / t  (zero on absent sides).
     for (int sd = 0; sd < 2; ++sd) {
-      s.dt[sd] = s.on[sd].cwiseProduct(y_[sd] + s.rp[sd]);
-      s.dlam[sd] = s.on[sd].cwiseProduct((s.rc[sd] - s.lam[sd].cwiseProduct(s.dt[sd])).cwiseQuotient(s.t[sd]));
+      for (int i = 0; i < Stage::NS; ++i) {
+        s.dt[sd](i) = s.on[sd](i) * (y_[sd](i) + s.rp[sd](i));
+        s.dlam[sd](i) = s.on[sd](i) * ((s.rc[sd](i) - s.lam[sd](i) * s.dt[sd](i)) / s.t[sd](i));
+      }
       if (affine) {
         s.dt_aff[sd] = s.dt[sd];
         s.dlam_aff[sd] = s.dlam[sd];
@@ -614,31 +619,29 @@ class InteriorPointQp {
   }
 
   Scalar complementarity_after(Scalar a) noexcept {
-    Scalar sum(0), m(0);
+    Scalar sum(0);
     for (const Stage& s : st_) {
-      for (int sd = 0; sd < 2; ++sd) {
-        tl_[sd] = ((s.t[sd] + a * s.dt[sd]).array() * (s.lam[sd] + a * s.dlam[sd]).array()).matrix();
-        m += s.on[sd].sum();
-      }
+      for (int sd = 0; sd < 2; ++sd)
+        for (int i = 0; i < Stage::NS; ++i)
+          tl_[sd](i) = (s.t[sd](i) + a * s.dt[sd](i)) * (s.lam[sd](i) + a * s.dlam[sd](i));
       // Inputs, states, rows, slack bounds: the order in which the measure is summed.
       for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NU>(tl_[sd], kU);
       for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NX>(tl_[sd], kX);
       for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NG>(tl_[sd], kG);
       for (int sd = 0; sd < 2; ++sd) sum += segment_sum<NG>(tl_[sd], kS);
     }
-    return m > Scalar(0) ? sum / m : Scalar(0);
+    return sides_ > Scalar(0) ? sum / sides_ : Scalar(0);
   }
 
   void take_step(int k, Scalar a) noexcept {
     Stage& s = st(k);
     const auto& r = rk_[k];
-    for (int sd = 0; sd < 2; ++sd) {
-      s.t[sd] += a * s.dt[sd];
-      s.lam[sd] += a * s.dlam[sd];
-      // Keep present sides strictly positive (rounding); absent ones stay at t=1, lam=0.
-      s.t[sd] = s.t[sd].cwiseMax(std::numeric_limits<Scalar>::min());
-      s.lam[sd] = s.lam[sd].cwiseMax(Scalar(0));
-    }
+    // Present sides stay strictly positive (rounding); absent ones stay at t=1, lam=0.
+    for (int sd = 0; sd < 2; ++sd)
+      for (int i = 0; i < Stage::NS; ++i) {
+        s.t[sd](i) = std::max(s.t[sd](i) + a * s.dt[sd](i), std::numeric_limits<Scalar>::min());
+        s.lam[sd](i) = std::max(s.lam[sd](i) + a * s.dlam[sd](i), Scalar(0));
+      }
     if (k > 0) s.x += a * r.x;
     if (k < n_) {
       s.u += a * r.u;
@@ -650,6 +653,17 @@ class InteriorPointQp {
     s.nu_g += a * s.dnu_g;
   }
 
+  // The bound multipliers of M entries from `off`: the sides' plus the equality multiplier nu
+  // (its negative part on the lower, its positive part on the upper side).
+  template <int M>
+  static void write_sides(const Stage& s, int off, const Vec<Scalar, M>& nu, Vec<Scalar, M>& lb,
+                          Vec<Scalar, M>& ub) noexcept {
+    for (int i = 0; i < M; ++i) {
+      lb(i) = s.lam[0](off + i) + std::max(-nu(i), Scalar(0));
+      ub(i) = s.lam[1](off + i) + std::max(nu(i), Scalar(0));
+    }
+  }
+
   void write_solution(Solution& sol) const noexcept {
     for (int k = 0; k <= n_; ++k) {
       const Stage& s = st(k);
@@ -658,15 +672,14 @@ class InteriorPointQp {
       if (k < n_) {
         sol.u[kk] = s.u;
         sol.pi[kk] = s.pi;
-        sol.lam_u_lb[kk] = s.lam[0].template segment<NU>(kU) + (-s.nu_u).cwiseMax(Scalar(0));
-        sol.lam_u_ub[kk] = s.lam[1].template segment<NU>(kU) + s.nu_u.cwiseMax(Scalar(0));
+        write_sides(s, kU, s.nu_u, sol.lam_u_lb[kk], sol.lam_u_ub[kk]);
       }
-      sol.lam_x_lb[kk] = s.lam[0].template segment<NX>(kX) + (-s.nu_x).cwiseMax(Scalar(0));
-      sol.lam_x_ub[kk] = s.lam[1].template segment<NX>(kX) + s.nu_x.cwiseMax(Scalar(0));
-      sol.lam_g_lb[kk] = s.lam[0].template segment<NG>(kG) + (-s.nu_g).cwiseMax(Scalar(0));
-      sol.lam_g_ub[kk] = s.lam[1].template segment<NG>(kG) + s.nu_g.cwiseMax(Scalar(0));
-      sol.s_lb[kk] = s.on[0].template segment<NG>(kS).cwiseProduct(s.s[0]);
-      sol.s_ub[kk] = s.on[1].template segment<NG>(kS).cwiseProduct(s.s[1]);
+      write_sides(s, kX, s.nu_x, sol.lam_x_lb[kk], sol.lam_x_ub[kk]);
+      write_sides(s, kG, s.nu_g, sol.lam_g_lb[kk], sol.lam_g_ub[kk]);
+      for (int j = 0; j < NG; ++j) {
+        sol.s_lb[kk](j) = s.on[0](kS + j) * s.s[0](j);
+        sol.s_ub[kk](j) = s.on[1](kS + j) * s.s[1](j);
+      }
     }
   }
 
@@ -678,6 +691,7 @@ class InteriorPointQp {
   std::vector<Stage> st_;
   const Problem* qp_ = nullptr;
   Vec<Scalar, NG> nu_g_;
+  Scalar sides_ = Scalar(0);  // present one-sided constraints (fixed by initialize())
   VecS y_[2], tl_[2];  // scratch: side values or steps, and complementarity products
 };
 
