@@ -61,31 +61,20 @@ else()
   gust_add_test_area(mpc)
 endif()
 
-# The MPC as PX4 and ArduPilot build it: tests/mpc/noexcept with -fno-exceptions -fno-rtti, and
-# Catch2's main built the same way. That needs every header the MPC includes to build without
-# exceptions; the check runs at every configure, and until it passes the target is left out
-# with a warning (the compiler's complaint is in CMakeFiles/CMakeConfigureLog.yaml or
-# CMakeError.log).
-include(CheckCXXSourceCompiles)
-set(CMAKE_REQUIRED_FLAGS "${CMAKE_CXX17_STANDARD_COMPILE_OPTION} -fno-exceptions -fno-rtti")
-set(CMAKE_REQUIRED_INCLUDES ${PROJECT_SOURCE_DIR}/include)
-set(CMAKE_REQUIRED_LIBRARIES Eigen3::Eigen)
-unset(GUST_MPC_BUILDS_WITHOUT_EXCEPTIONS CACHE)
-check_cxx_source_compiles("#include \"gust/mpc/mpc.hpp\"\nint main() { return 0; }"
-                          GUST_MPC_BUILDS_WITHOUT_EXCEPTIONS)
-unset(CMAKE_REQUIRED_FLAGS)
-unset(CMAKE_REQUIRED_INCLUDES)
-unset(CMAKE_REQUIRED_LIBRARIES)
-if(GUST_MPC_BUILDS_WITHOUT_EXCEPTIONS)
-  add_executable(gust_tests_mpc_noexcept mpc/noexcept/test_mpc_noexcept.cpp catch_main.cpp)
-  target_compile_options(gust_tests_mpc_noexcept PRIVATE -fno-exceptions -fno-rtti)
-  target_link_libraries(gust_tests_mpc_noexcept PRIVATE gust::gust gust_project_options
-                                                        gust_test_helpers Catch2::Catch2)
-  catch_discover_tests(gust_tests_mpc_noexcept TEST_PREFIX "mpc_noexcept/")
-else()
-  message(WARNING "gust_tests_mpc_noexcept is not built: a header that gust/mpc/mpc.hpp "
-                  "includes does not build with -fno-exceptions yet")
-endif()
+# The run-time API as flight stacks compile it (PX4/NuttX, ArduPilot/ChibiOS): one executable,
+# its sources and Catch2's main built with -fno-exceptions -fno-rtti (Catch2 in its no-exceptions
+# mode). A run-time header that needs exceptions fails this build, by design.
+set(GUST_NOEXCEPT_FLAGS -fno-exceptions -fno-rtti)
+add_library(gust_catch_main_noexcept OBJECT catch_main.cpp)
+target_link_libraries(gust_catch_main_noexcept PRIVATE Catch2::Catch2 gust::gust gust_test_helpers)
+target_compile_definitions(gust_catch_main_noexcept PRIVATE CATCH_CONFIG_DISABLE_EXCEPTIONS)
+target_compile_options(gust_catch_main_noexcept PRIVATE -O0 -g0 ${GUST_NOEXCEPT_FLAGS})
+file(GLOB noexcept_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/noexcept/test_*.cpp)
+add_executable(gust_tests_noexcept ${noexcept_sources} $<TARGET_OBJECTS:gust_catch_main_noexcept>)
+target_link_libraries(gust_tests_noexcept PRIVATE gust::gust gust_project_options gust_test_helpers Catch2::Catch2)
+target_compile_definitions(gust_tests_noexcept PRIVATE CATCH_CONFIG_DISABLE_EXCEPTIONS)
+target_compile_options(gust_tests_noexcept PRIVATE ${GUST_NOEXCEPT_FLAGS})
+catch_discover_tests(gust_tests_noexcept TEST_PREFIX "noexcept/")
 
 # Install gust into a temporary prefix and build + run a consumer with find_package().
 if(GUST_INSTALL AND NOT CMAKE_CROSSCOMPILING)

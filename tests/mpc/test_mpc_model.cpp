@@ -9,6 +9,7 @@
 #include "gust/mpc/cost.hpp"
 #include "gust/mpc/model.hpp"
 #include "gust/numerics/numerical_jacobian.hpp"
+#include "gust/numerics/small_linalg.hpp"
 #include "helpers/random.hpp"
 
 namespace {
@@ -155,8 +156,9 @@ TEST_CASE("mpc cost: the terminal weight solves the DARE of the hover model", "[
   CHECK(residual.cwiseAbs().maxCoeff() < 1e-9 * P.cwiseAbs().maxCoeff());
   CHECK((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
   // P ⪰ Q on the weighted states, zero on the unweighted, uncontrolled yaw.
-  const Eigen::SelfAdjointEigenSolver<Model::MatXX> es(P - Q);
-  CHECK(es.eigenvalues().minCoeff() > -1e-9);
+  // (inertia of P − Q from its diagonally pivoted LDLᵀ: no negative pivot)
+  const Model::MatXX PQ = P - Q;
+  CHECK(gust::ldlt_pivots(PQ).minCoeff() > -1e-9 * P.cwiseAbs().maxCoeff());
   CHECK(P.row(8).cwiseAbs().maxCoeff() == 0.0);
   // The LQR gain stabilises the hover model (the DARE solution is the stabilising one).
   const Eigen::Matrix<double, 3, 9> K = S.ldlt().solve(B.transpose() * P * A);
