@@ -29,6 +29,7 @@
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_config.hpp"
+#include "gust/estimation/disturbance_estimator_config.hpp"
 #include "gust/estimation/disturbance_layout.hpp"
 #include "gust/estimation/estimator_health.hpp"
 #include "gust/model/mixer.hpp"
@@ -36,74 +37,6 @@
 #include "gust/model/wrench_estimate.hpp"
 
 namespace gust {
-
-template <typename Scalar = double>
-struct DisturbanceEstimatorConfig {
-  /// Prediction intervals longer than this are split into sub-steps (≤ the filter's max_dt):
-  /// forward Euler on the attitude dynamics loses accuracy beyond a few tens of ms.
-  Scalar max_step = Scalar(0.02);
-  /// At most this many sub-steps per call; a longer interval is a measurement gap.
-  int max_substeps = 50;
-  /// A measurement gap longer than this re-initialises the filter from the measurement: the
-  /// disturbance may have changed arbitrarily during an outage.
-  Scalar max_gap = Scalar(0.5);
-  /// After this many consecutive samples older than the last one, the clock is taken to have
-  /// jumped back (or the previous sample's time was wrong): the filter re-initialises there.
-  int clock_recovery_count = 10;
-  /// An invalid input (NaN commands, a voltage outside the accepted band) is replaced by the
-  /// last valid one for at most this long [s]; after that the prediction is skipped.
-  Scalar input_hold = Scalar(0.1);
-  /// Accepted battery voltages: the rotor maps' calibrated range widened by this fraction on
-  /// each side. Inside the margin the maps are held at their nearest calibrated voltage and the
-  /// health says so (degraded); outside it the reading is a fault: the input is rejected (held).
-  Scalar voltage_margin = Scalar(0.05);
-  /// The estimate is reported valid only when every σ of f̂ is below this fraction of the
-  /// weight and every σ of η̂_i below J_ii times valid_torque_accel.
-  Scalar valid_force_weight = Scalar(0.05);
-  Scalar valid_torque_accel = Scalar(2.0);  ///< [rad/s²]
-  /// Rate process noise used while the propeller torque is unknown [rad/s²/√s].
-  Scalar unknown_torque_rate_noise = Scalar(30);
-  /// A measurement group whose NIS per degree of freedom averages above this is flagged as
-  /// inconsistent with the model (e.g. a position drifting away from the integrated velocity).
-  Scalar inconsistency_nis = Scalar(4);
-  /// Consecutive steps with a failed prediction or a failed update after which kFault.
-  int fault_after = 50;
-
-  Validation validate() const {
-    Validation v("disturbance_estimator");
-    v.in_range("max_step", static_cast<double>(max_step), 1e-4, 1.0);
-    v.require(max_substeps >= 1 && max_substeps <= 10000, "max_substeps", "must be in [1, 10000]");
-    v.in_range("max_gap", static_cast<double>(max_gap), 1e-3, 1e3);
-    v.require(clock_recovery_count >= 1 && clock_recovery_count <= 100000, "clock_recovery_count",
-              "must be in [1, 100000]");
-    v.in_range("input_hold", static_cast<double>(input_hold), 0.0, 10.0);
-    v.in_range("voltage_margin", static_cast<double>(voltage_margin), 0.0, 0.5);
-    v.in_range("valid_force_weight", static_cast<double>(valid_force_weight), 1e-6, 10.0);
-    v.in_range("valid_torque_accel", static_cast<double>(valid_torque_accel), 1e-6, 1e4);
-    v.in_range("unknown_torque_rate_noise", static_cast<double>(unknown_torque_rate_noise), 1e-3, 1e4);
-    v.in_range("inconsistency_nis", static_cast<double>(inconsistency_nis), 1.0, 1e6);
-    v.require(fault_after >= 1 && fault_after <= 1000000, "fault_after", "must be in [1, 1e6]");
-    return v;
-  }
-};
-
-/// The vehicle's wrench as the autopilot knows it: collective thrust along +z_B [N] and the
-/// propeller torque [N·m], which may be unknown.
-template <typename Scalar = double>
-struct WrenchInput {
-  Scalar thrust = Scalar(0);
-  Vec3<Scalar> torque_B = Vec3<Scalar>::Zero();
-  bool torque_known = true;
-};
-
-/// The filter tuning `base` with the vehicle's mass and inertia (the rest unchanged).
-template <typename Scalar, int N>
-DisturbanceFilterConfig<Scalar> filter_config_for(const VehicleParams<Scalar, N>& vehicle,
-                                                  DisturbanceFilterConfig<Scalar> base = {}) {
-  base.body.mass = vehicle.mass;
-  base.body.inertia = vehicle.inertia;
-  return base;
-}
 
 /// Filter: DisturbanceEkf<Scalar[, GyroBias]> or DisturbanceUkf<…>; N: number of rotors.
 template <class Filter, int N = 4>
@@ -214,6 +147,7 @@ class DisturbanceEstimator {
   void reset() noexcept {
     filter_.reset();
     have_input_ = false;
+    pv_valid_ = false;
     failures_ = 0;
     out_of_order_ = 0;
     reasons_ = 0;
@@ -296,6 +230,7 @@ class DisturbanceEstimator {
     const Status su = filter_.update(z);
     s = worst(s, su);
     if (su == Status::kNanInput || su == Status::kInvalidArgument || su == Status::kNotInitialized) failed = true;
+    else check_consistency(z, static_cast<Scalar>(dt));
     t_prev_ = t - t0_;
     take_input(input);
     failures_ = failed ? failures_ + 1 : 0;
@@ -303,10 +238,38 @@ class DisturbanceEstimator {
     return s;
   }
 
+  // The position/velocity consistency monitor (see Config::consistency_window): d is the leaky
+  // sum of Δp − ½(v_k + v_{k−1}) dt; its variance under white measurement noise is at most
+  // 2σ_p² from the position plus the leaky sum of the trapezoid's σ_v² dt²/2.
+  void check_consistency(const Measurement& z, Scalar dt) noexcept {
+    constexpr MeasurementMask pv = dist_meas::kPositionBits | dist_meas::kVelocityBits;
+    if ((z.mask & pv) != pv || !z.p_W.allFinite() || !z.v_W.allFinite()) {
+      pv_valid_ = false;
+      return;
+    }
+    if (pv_valid_) {
+      const Scalar a = std::exp(-dt / cfg_.consistency_window);
+      const auto& c = filter_.config();
+      pv_gap_ = a * pv_gap_ + (z.p_W - pv_p_) - Scalar(0.5) * dt * (z.v_W + pv_v_);
+      pv_var_ = a * a * pv_var_ + Scalar(0.5) * dt * dt * c.meas_sigma_vel.cwiseAbs2();
+      const Vec3<Scalar> bound2 =
+          (Scalar(2) * c.meas_sigma_pos.cwiseAbs2() + pv_var_) * (cfg_.consistency_sigmas * cfg_.consistency_sigmas);
+      for (int i = 0; i < 3; ++i)
+        if (pv_gap_(i) * pv_gap_(i) > bound2(i)) reasons_ |= kHealthPositionInconsistent;
+    } else {
+      pv_gap_.setZero();
+      pv_var_.setZero();
+    }
+    pv_p_ = z.p_W;
+    pv_v_ = z.v_W;
+    pv_valid_ = true;
+  }
+
   // (Re-)initialisation from z at time t: the time base restarts here.
   Status start(double t, const WrenchInput<Scalar>* input, const Measurement& z, Status reported) noexcept {
     const Status si = filter_.initialize(z);
     if (si != Status::kOk) return fail(si);
+    pv_valid_ = false;
     t0_ = t;
     t_prev_ = 0.0;
     out_of_order_ = 0;
@@ -373,6 +336,9 @@ class DisturbanceEstimator {
   bool configured_ = false;
   Scalar v_min_ = Scalar(0), v_max_ = Scalar(0), v_cal_min_ = Scalar(0), v_cal_max_ = Scalar(0);
   Vec3<Scalar> rate_noise_ = Vec3<Scalar>::Zero();
+  bool pv_valid_ = false;  // the consistency monitor's previous p, v are set
+  Vec3<Scalar> pv_p_ = Vec3<Scalar>::Zero(), pv_v_ = Vec3<Scalar>::Zero();
+  Vec3<Scalar> pv_gap_ = Vec3<Scalar>::Zero(), pv_var_ = Vec3<Scalar>::Zero();
   Input u_ = Input::Zero();  // the input held since the last call
   double t0_ = 0.0;      // time base: the time of the last (re-)initialisation
   double t_prev_ = 0.0;  // relative to t0_
