@@ -70,8 +70,16 @@ target_compile_options(gust_project_options INTERFACE
 if(GUST_SANITIZE)
   # GCC's -Wmaybe-uninitialized is unreliable under the sanitizers' instrumentation (it fires
   # inside libstdc++'s std::function at -O1), so it is not promoted to an error there.
+  # UBSan runs every check but the two pointer checks, alignment and null: together they double
+  # the compile time of an Eigen-heavy test file (measured on test_disturbance_filters.cpp:
+  # 61 s with them, 31 s without, ASan alone 25 s), because they instrument every reference to
+  # an Eigen object. What they would find is still found: a null dereference faults and ASan
+  # reports it with its stack, and a misaligned Eigen object trips Eigen's own alignment
+  # assertion (assertions are on in this build). GUST_SANITIZE_ALL=ON restores them.
+  option(GUST_SANITIZE_ALL "UBSan's alignment and null checks too (doubles the compile time)" OFF)
+  set(gust_ubsan_skip $<$<NOT:$<BOOL:${GUST_SANITIZE_ALL}>>:-fno-sanitize=alignment,null>)
   target_compile_options(gust_project_options INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    -fsanitize=address,undefined ${gust_ubsan_skip} -fno-omit-frame-pointer -fno-sanitize-recover=undefined
     $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   target_link_options(gust_project_options INTERFACE -fsanitize=address,undefined)
 endif()
