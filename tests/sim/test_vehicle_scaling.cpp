@@ -1,0 +1,174 @@
+// Issue 11, "Must show" 1: the default-tuned disturbance filters respond alike on any
+// multirotor. Quads and hexas of 0.5, 1.5 and 3 kg with different inertias (tests/helpers/
+// sim_vehicles.hpp), mocap and GPS grade, filter rates 50, 100 and 200 Hz (the state estimator's
+// output at the same rate), EKF and UKF. The tuning is the library preset for the sensor grade
+// (sim::tuning_for), the vehicle's own mass, inertia and rotor maps; nothing is set per vehicle.
+//
+// One closed-loop hover run per configuration (PID, no disturbance feed-forward, so the
+// estimator is judged alone):
+//   t ∈ [2.5, 6) s  hover, no disturbance: steady-state σ of the force estimate per axis;
+//   t = 6 s         force step +10 % of the weight along x_W;
+//   t = 9 s         force step −10 % of the weight along z_W (a payload hooked on);
+//   t = 12 s        torque step J ⊙ (2, −1.5, 1) rad/s² (body frame), end at 15 s.
+// t90: time from the step until the estimate first covers 90 % of the truth's change (both
+// referred to their 1 s means before the step), searched until the next step.
+// Bars (issue 11): force t90 ≤ 0.5 s at mocap, ≤ 0.8 s at GPS grade; torque t90 ≤ 0.3 s (every
+// stepped axis); steady-state force σ ≤ 1 % of the weight at mocap grade (largest axis).
+//
+// Cost: the EKF runs the full matrix (6 vehicles × 2 grades × 3 rates). The UKF runs every
+// vehicle and grade at 100 Hz, plus 50 and 200 Hz on the smallest quad and the largest hexa
+// (the extremes of mass and inertia); the full UKF matrix is the [.soak] case.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "gust/control/pid.hpp"
+#include "gust/sim/filter_estimator.hpp"
+#include "helpers/sim_vehicles.hpp"
+
+namespace {
+
+using gust::sim::StateSensorParams;
+using gust_test::SimVehicle;
+
+constexpr double kForceX = 6.0, kForceZ = 9.0, kTorque = 12.0, kEnd = 15.0;
+constexpr double kSigmaFrom = 2.5;
+
+struct Figures {
+  double t90_fx = NAN, t90_fz = NAN, t90_torque = NAN;  ///< [s] (torque: slowest axis)
+  double sigma_f = NAN;                                 ///< largest axis, % of the weight
+  double sigma_t = NAN;                                 ///< largest axis, rad/s² (σ_η,i / J_ii)
+  int estimator_errors = 0;
+};
+
+// t90 of component i of (estimate, truth) selected by `torque` for a step at t0, searched in [t0, t1).
+template <int N>
+double t90(const std::vector<gust::sim::TraceRow<N>>& trace, double t0, double t1, int i, bool torque) {
+  double e0 = 0, tr0 = 0, tr1 = 0;
+  int n = 0;
+  const auto est = [&](const gust::sim::TraceRow<N>& r) { return torque ? r.estimate.torque_B(i) : r.estimate.force_W(i); };
+  const auto tru = [&](const gust::sim::TraceRow<N>& r) { return torque ? r.eta_ext_true(i) : r.f_ext_true(i); };
+  for (const auto& r : trace) {
+    if (r.t >= t0 - 1.0 && r.t < t0) e0 += est(r), tr0 += tru(r), ++n;
+    if (r.t >= t0 && r.t < t1) tr1 = tru(r);
+  }
+  if (n == 0) return NAN;
+  e0 /= n, tr0 /= n;
+  const double change = tr1 - tr0;
+  for (const auto& r : trace)
+    if (r.t >= t0 && r.t < t1 && (est(r) - e0) / change >= 0.9) return r.t - t0;
+  return NAN;
+}
+
+template <class Filter, int N>
+Figures step_run(const SimVehicle& veh, const StateSensorParams& sensor, double rate_hz, std::uint64_t seed) {
+  auto sc = gust_test::vehicle_hover_scenario<N>(veh, sensor, rate_hz, kEnd);
+  const double W = veh.weight();
+  const Eigen::Vector3d torque = veh.J.cwiseProduct(Eigen::Vector3d(2.0, -1.5, 1.0));
+  sc.add_disturbances = [W, torque](gust::sim::Simulator<N>& sim) {
+    gust::sim::ProfileWrench::Params fx, fz, tq;
+    fx.force_W = Eigen::Vector3d(0.1 * W, 0, 0), fx.t_on = kForceX;
+    fz.force_W = Eigen::Vector3d(0, 0, -0.1 * W), fz.t_on = kForceZ;
+    tq.torque_B = torque, tq.t_on = kTorque;
+    sim.add_disturbance(std::make_unique<gust::sim::ProfileWrench>(fx));
+    sim.add_disturbance(std::make_unique<gust::sim::ProfileWrench>(fz));
+    sim.add_disturbance(std::make_unique<gust::sim::ProfileWrench>(tq));
+  };
+  gust::PidPositionController<double>::Config pc;
+  pc.setpoint.mass = veh.mass;
+  pc.setpoint.max_thrust = 1.9 * W;
+  pc.setpoint.min_thrust = 0.1 * W;
+  pc.disturbance_feedforward = false;
+  gust::PidPositionController<double> pid(pc);
+  gust::sim::FilterEstimator<Filter, N> est("est", sc.sim.vehicle, gust::sim::tuning_for(sensor));
+  gust::sim::RunOptions opt;
+  opt.seed = seed;
+  const auto r = gust::sim::run_scenario<N>(sc, pid, &est, opt);
+
+  Figures f;
+  f.estimator_errors = r.estimator_errors;
+  f.t90_fx = t90<N>(r.trace, kForceX, kForceZ, 0, false);
+  f.t90_fz = t90<N>(r.trace, kForceZ, kTorque, 2, false);
+  f.t90_torque = 0.0;  // slowest axis; NaN if any axis never reaches 90 %
+  for (int i = 0; i < 3; ++i) {
+    const double t = t90<N>(r.trace, kTorque, kEnd + 1.0, i, true);
+    f.t90_torque = std::isfinite(t) && std::isfinite(f.t90_torque) ? std::max(f.t90_torque, t) : NAN;
+  }
+  Eigen::Vector3d s = Eigen::Vector3d::Zero(), s2 = s, st = s, st2 = s;
+  int n = 0;
+  for (const auto& row : r.trace)
+    if (row.t >= kSigmaFrom && row.t < kForceX) {
+      const Eigen::Vector3d a = row.estimate.torque_B.cwiseQuotient(veh.J);
+      s += row.estimate.force_W, s2 += row.estimate.force_W.cwiseAbs2();
+      st += a, st2 += a.cwiseAbs2();
+      ++n;
+    }
+  const Eigen::Vector3d var = (s2 - s.cwiseAbs2() / n) / (n - 1), vart = (st2 - st.cwiseAbs2() / n) / (n - 1);
+  f.sigma_f = 100.0 * var.cwiseMax(0.0).cwiseSqrt().maxCoeff() / W;
+  f.sigma_t = vart.cwiseMax(0.0).cwiseSqrt().maxCoeff();
+  return f;
+}
+
+bool is_mocap(const StateSensorParams& s) { return s.grade == gust::SensorGrade::kMocap; }
+
+void print_header(const char* filter) {
+  std::printf("\nissue 11 vehicle scaling, %s, defaults (tuning_for(sensor)); force steps 10 %% W, torque J*(2,-1.5,1) rad/s^2\n",
+              filter);
+  std::printf("%-14s %-6s %5s  %8s %8s %8s  %9s %11s\n", "vehicle", "sensor", "rate", "t90_fx", "t90_fz", "t90_tq",
+              "sig_f[%W]", "sig_a[r/s2]");
+}
+
+void check(const char* filter, const SimVehicle& v, const StateSensorParams& sensor, double rate, const Figures& f) {
+  const bool mocap = is_mocap(sensor);
+  std::printf("%-14s %-6s %5.0f  %8.3f %8.3f %8.3f  %9.4f %11.4f\n", v.name, mocap ? "mocap" : "gps", rate, f.t90_fx,
+              f.t90_fz, f.t90_torque, f.sigma_f, f.sigma_t);
+  std::fflush(stdout);
+  INFO(filter << " " << v.name << " (" << v.mass << " kg, " << v.rotors() << " rotors) " << (mocap ? "mocap" : "gps")
+              << " at " << rate << " Hz: force t90 x " << f.t90_fx << " s, z " << f.t90_fz << " s; torque t90 "
+              << f.t90_torque << " s; steady force sigma " << f.sigma_f << " % of the weight");
+  const double force_bar = mocap ? 0.5 : 0.8;
+  CHECK(f.estimator_errors == 0);
+  CHECK(f.t90_fx <= force_bar);
+  CHECK(f.t90_fz <= force_bar);
+  CHECK(f.t90_torque <= 0.3);
+  if (mocap) CHECK(f.sigma_f <= 1.0);
+}
+
+template <class Filter>
+void run_one(const char* filter, const SimVehicle& v, const StateSensorParams& sensor, double rate) {
+  const Figures f = v.rotors() == 6 ? step_run<Filter, 6>(v, sensor, rate, 1) : step_run<Filter, 4>(v, sensor, rate, 1);
+  check(filter, v, sensor, rate, f);
+}
+
+// full: every vehicle × grade × rate; otherwise every vehicle × grade at 100 Hz and the other
+// rates only on the first and last vehicle (smallest quad, largest hexa).
+template <class Filter>
+void run_matrix(const char* filter, bool full) {
+  int count = 0;
+  const SimVehicle* vehicles = gust_test::test_vehicles(&count);
+  print_header(filter);
+  for (int k = 0; k < count; ++k)
+    for (const StateSensorParams& sensor : {StateSensorParams::mocap(), StateSensorParams::gps()})
+      for (double rate : {50.0, 100.0, 200.0}) {
+        if (!full && rate != 100.0 && k != 0 && k != count - 1) continue;
+        run_one<Filter>(filter, vehicles[k], sensor, rate);
+      }
+}
+
+}  // namespace
+
+TEST_CASE("issue 11: default EKF, force and torque t90 and force sigma on quads and hexas of 0.5-3 kg at 50-200 Hz",
+          "[sim][estimation][issue11][scaling]") {
+  run_matrix<gust::DisturbanceEkf<double>>("EKF", true);
+}
+
+TEST_CASE("issue 11: default UKF, the same bars on every vehicle and grade at 100 Hz and the extremes at 50 and 200 Hz",
+          "[sim][estimation][issue11][scaling]") {
+  run_matrix<gust::DisturbanceUkf<double>>("UKF", false);
+}
+
+TEST_CASE("issue 11 soak: default UKF, the full vehicle x grade x rate matrix", "[sim][estimation][issue11][.soak]") {
+  run_matrix<gust::DisturbanceUkf<double>>("UKF", true);
+}
