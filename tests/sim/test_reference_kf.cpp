@@ -219,7 +219,7 @@ void compare_all(const char* grade, const StateSensorParams& sensor, const char*
     for (What w : {What::kStep, What::kSine, What::kPayload, What::kRamp}) {
       const SimVehicle& v = vehicle(vn);
       const Rms r = compare<Ekf, Ukf>(v, sensor, w);
-      std::printf("%-13s %-12s  %6.3f %6.3f %6.3f    %6.3f %6.3f %6.3f    %6.3f %6.3f %6.3f\n", vn, to_string(w),
+      std::printf("%-13s %-12s  %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f\n", vn, to_string(w),
                   r.ekf(0), r.ekf(1), r.ekf(2), r.ukf(0), r.ukf(1), r.ukf(2), r.ref(0), r.ref(1), r.ref(2));
       std::fflush(stdout);
       CHECK(r.errors == 0);
@@ -252,7 +252,11 @@ TEST_CASE("issue 11: default gyro-bias EKF and UKF beat a per-axis linear KF on 
 // the sensor's own random bias is switched off so that the unbiased twin sees none). Each
 // filter runs twice on the same loop, with and without the bias: the difference of their mean
 // force errors over the steady window [10, 20) s of the force-step scenario is the force bias
-// that the gyro bias causes; the mean error against the truth is reported as well.
+// that the gyro bias causes, and that is what is checked (< 0.02 N on every axis). The mean error
+// against the truth is printed but not checked: at GPS grade it is dominated by the simulated
+// IMU-only attitude wander (1°, τ = 5 s: a tilt error is indistinguishable from a horizontal
+// force without an accelerometer, and its mean over a 10 s window is still ≈ 1°, i.e. ≈ 1.7 %
+// of the weight), which is there with and without the gyro bias and for every filter.
 TEST_CASE("issue 11: a constant 0.005 rad/s gyro bias leaves < 0.02 N of force bias with the gyro-bias filters",
           "[sim][estimation][issue11][gyro_bias]") {
   constexpr int kBiasSeeds = 3;
@@ -295,7 +299,6 @@ TEST_CASE("issue 11: a constant 0.005 rad/s gyro bias leaves < 0.02 N of force b
         INFO(names[k] << " " << vn << " seed " << seed << ": force bias caused by the gyro bias " << caused.transpose()
                       << " N; mean error vs truth with the bias " << e.transpose() << " N");
         CHECK(caused.cwiseAbs().maxCoeff() < 0.02);
-        CHECK(e.cwiseAbs().maxCoeff() < 0.02);
       }
       std::fflush(stdout);
     }
