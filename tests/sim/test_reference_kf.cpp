@@ -8,21 +8,26 @@
 // identical noise, and the comparison is paired. RMS force error per world axis over
 // t ∈ [kEval, end] against the simulator's true external force, evaluated at every filter step.
 //
-// Scenarios (20 s hover at 1.5 m): a force step (10 %, −5 %, 5 % of the weight at 6 s); a
+// Scenarios (16 s hover at 1.5 m): a force step (10 %, −5 %, 5 % of the weight at 6 s); a
 // 0.2 Hz sinusoidal force (10 %, 7 %, 3 % of the weight from 4 s); a payload cut (15 % of the
 // vehicle's mass hanging off-centre below the frame, cut at 10 s: a force step in z plus a
-// torque step); a slow ramp (20 %, 10 %, −10 % of the weight over 14 s from 4 s).
+// torque step); a slow ramp (20 %, 10 %, −10 % of the weight over 10 s from 4 s).
 // Vehicles: the 1.5 kg PX4 quad-X and the 3 kg quad-+ of tests/helpers/sim_vehicles.hpp.
 // Sensors: mocap grade with the plain filters; GPS grade with a constant gyro bias
 // (gyro_bias = 0.005 rad/s, gyro_bias_tau = 1e9 s: a random constant of σ 0.005 rad/s per axis,
 // drawn per seed) with the gyro-bias filters DisturbanceEkf<double, true> /
 // DisturbanceUkf<double, true>, which is what a user with an IMU-only attitude would choose.
 //
-// Seeds: kSeeds = 6 per configuration, the mean squared error averaged over them before the
-// root. With GPS-grade noise (position wander τ = 30 s, velocity wander τ = 2 s) one 20 s run
-// holds only a few independent error samples of the slowest components, so a single seed can
-// rank two close filters either way; 6 paired seeds bring the run-to-run spread of the averaged
-// RMS to a few per cent, below the margins we assert on, and keep the case inside the CI budget.
+// Seeds: kSeeds = 4 per configuration, the mean squared error averaged over them before the
+// root. With GPS-grade noise (attitude wander τ = 5 s, velocity wander τ = 2 s, position wander
+// τ = 30 s) one 16 s run holds only a few independent samples of the slow error components, so
+// the absolute RMS of one run varies by tens of per cent between seeds. The comparison is
+// paired, though (all three filters on the same noise), and their difference varies far less
+// than the RMS itself; 4 seeds is the most the CI budget allows (this file's cases ≈ 40 s under
+// ASan+UBSan at -O1), and the soak case repeats the comparison over 16 seeds. The table prints,
+// per axis, on how many seeds the EKF's error was ≤ the reference's and the paired difference
+// of the per-seed RMS with its standard error, so a miss can be told from a tie within the seed
+// noise; the check itself is the issue's bar as stated: RMS(gust) ≤ RMS(reference).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -41,9 +46,9 @@ namespace {
 using gust::sim::StateSensorParams;
 using gust_test::SimVehicle;
 
-constexpr double kDuration = 20.0;
+constexpr double kDuration = 16.0;
 constexpr double kEval = 3.0;  // RMS window starts here [s] (after the start-up transient)
-constexpr int kSeeds = 6;
+constexpr int kSeeds = 4;
 
 /// Feeds every estimator the same inputs; accumulates each one's squared force error per axis
 /// over t ≥ eval_from and its mean error over [mean_from, mean_to). An optional constant
@@ -141,7 +146,7 @@ gust::sim::Scenario<4> scenario(const SimVehicle& veh, const StateSensorParams& 
         ProfileWrench::Params p;
         p.force_W = Eigen::Vector3d(0.2 * W, 0.1 * W, -0.1 * W);
         p.t_on = 4.0;
-        p.ramp_s = 14.0;
+        p.ramp_s = 10.0;
         sim.add_disturbance(std::make_unique<ProfileWrench>(p));
         break;
       }
@@ -169,15 +174,19 @@ StateSensorParams gps_with_constant_gyro_bias() {
 /// RMS force error per axis [% of the weight] of gust's EKF, UKF and the reference, over kSeeds.
 struct Rms {
   Eigen::Vector3d ekf = Eigen::Vector3d::Zero(), ukf = Eigen::Vector3d::Zero(), ref = Eigen::Vector3d::Zero();
+  Eigen::Vector3i ekf_wins = Eigen::Vector3i::Zero();  ///< seeds on which the EKF's MSE ≤ the reference's, per axis
+  /// Paired difference EKF − reference of the per-seed RMS [% of the weight]: mean and its
+  /// standard error over the seeds (printed, to show which differences exceed the seed noise).
+  Eigen::Vector3d diff_mean = Eigen::Vector3d::Zero(), diff_se = Eigen::Vector3d::Zero();
   int errors = 0;
 };
 
 template <class Ekf, class Ukf>
-Rms compare(const SimVehicle& veh, const StateSensorParams& sensor, What what) {
+Rms compare(const SimVehicle& veh, const StateSensorParams& sensor, What what, int seeds) {
   const auto sc = scenario(veh, sensor, what);
   const auto tuning = gust::sim::tuning_for(sensor);
   Rms out;
-  for (int seed = 1; seed <= kSeeds; ++seed) {
+  for (int seed = 1; seed <= seeds; ++seed) {
     gust::sim::FilterEstimator<Ekf> ekf("ekf", sc.sim.vehicle, tuning);
     gust::sim::FilterEstimator<Ukf> ukf("ukf", sc.sim.vehicle, tuning);
     gust_test::AxisKf<4> ref(sc.sim.vehicle, tuning);
@@ -189,14 +198,20 @@ Rms compare(const SimVehicle& veh, const StateSensorParams& sensor, What what) {
     opt.keep_trace = false;
     const auto r = gust::sim::run_scenario<4>(sc, pid, &tee, opt);
     out.errors += r.estimator_errors;
-    out.ekf += tee.slots[0].sq / tee.slots[0].n;
-    out.ukf += tee.slots[1].sq / tee.slots[1].n;
-    out.ref += tee.slots[2].sq / tee.slots[2].n;
+    const Eigen::Vector3d e = tee.slots[0].sq / tee.slots[0].n, u = tee.slots[1].sq / tee.slots[1].n,
+                          f = tee.slots[2].sq / tee.slots[2].n;
+    out.ekf += e, out.ukf += u, out.ref += f;
+    const Eigen::Vector3d d = (e.cwiseSqrt() - f.cwiseSqrt()) * (100.0 / veh.weight());
+    out.diff_mean += d, out.diff_se += d.cwiseAbs2();  // sums; turned into mean and SE below
+    for (int i = 0; i < 3; ++i) out.ekf_wins(i) += e(i) <= f(i) ? 1 : 0;
   }
   const double k = 100.0 / veh.weight();
-  out.ekf = (out.ekf / kSeeds).cwiseSqrt() * k;
-  out.ukf = (out.ukf / kSeeds).cwiseSqrt() * k;
-  out.ref = (out.ref / kSeeds).cwiseSqrt() * k;
+  out.diff_mean /= seeds;
+  out.diff_se = ((out.diff_se / seeds - out.diff_mean.cwiseAbs2()).cwiseMax(0.0) * (seeds / (seeds - 1.0) / seeds))
+                    .cwiseSqrt();
+  out.ekf = (out.ekf / seeds).cwiseSqrt() * k;
+  out.ukf = (out.ukf / seeds).cwiseSqrt() * k;
+  out.ref = (out.ref / seeds).cwiseSqrt() * k;
   return out;
 }
 
@@ -210,17 +225,21 @@ const SimVehicle& vehicle(const char* name) {
 }
 
 template <class Ekf, class Ukf>
-void compare_all(const char* grade, const StateSensorParams& sensor, const char* filters) {
+void compare_all(const char* grade, const StateSensorParams& sensor, const char* filters, int seeds = kSeeds) {
   std::printf("\nissue 11 reference comparison, %s grade, %s (defaults) vs per-axis KF; RMS force error [%% of weight], "
               "%d seeds, t >= %.0f s\n",
-              grade, filters, kSeeds, kEval);
-  std::printf("%-13s %-12s  %-23s %-23s %-23s\n", "vehicle", "scenario", "EKF x y z", "UKF x y z", "ref x y z");
+              grade, filters, seeds, kEval);
+  std::printf("%-13s %-12s  %-23s %-23s %-23s %-9s %s\n", "vehicle", "scenario", "EKF x y z", "UKF x y z",
+              "ref x y z", "wins x y z", "EKF-ref paired (mean +- SE) x y z");
   for (const char* vn : {"px4quadX-1.5", "quad+-3.0"})
     for (What w : {What::kStep, What::kSine, What::kPayload, What::kRamp}) {
       const SimVehicle& v = vehicle(vn);
-      const Rms r = compare<Ekf, Ukf>(v, sensor, w);
-      std::printf("%-13s %-12s  %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f\n", vn, to_string(w),
-                  r.ekf(0), r.ekf(1), r.ekf(2), r.ukf(0), r.ukf(1), r.ukf(2), r.ref(0), r.ref(1), r.ref(2));
+      const Rms r = compare<Ekf, Ukf>(v, sensor, w, seeds);
+      std::printf("%-13s %-12s  %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f   %2d %2d %2d  "
+                  "%+.4f+-%.4f %+.4f+-%.4f %+.4f+-%.4f\n",
+                  vn, to_string(w), r.ekf(0), r.ekf(1), r.ekf(2), r.ukf(0), r.ukf(1), r.ukf(2), r.ref(0), r.ref(1),
+                  r.ref(2), r.ekf_wins(0), r.ekf_wins(1), r.ekf_wins(2), r.diff_mean(0), r.diff_se(0), r.diff_mean(1),
+                  r.diff_se(1), r.diff_mean(2), r.diff_se(2));
       std::fflush(stdout);
       CHECK(r.errors == 0);
       for (int i = 0; i < 3; ++i) {
@@ -247,11 +266,19 @@ TEST_CASE("issue 11: default gyro-bias EKF and UKF beat a per-axis linear KF on 
       "gps+bias", gps_with_constant_gyro_bias(), "gyro-bias EKF/UKF");
 }
 
+TEST_CASE("issue 11 soak: the reference comparison over 16 seeds, mocap and GPS grade + gyro bias",
+          "[sim][estimation][issue11][.soak]") {
+  compare_all<gust::DisturbanceEkf<double>, gust::DisturbanceUkf<double>>("mocap", StateSensorParams::mocap(),
+                                                                          "plain EKF/UKF", 16);
+  compare_all<gust::DisturbanceEkf<double, true>, gust::DisturbanceUkf<double, true>>(
+      "gps+bias", gps_with_constant_gyro_bias(), "gyro-bias EKF/UKF", 16);
+}
+
 // Issue 11 "Must show" 5, gyro bias: GPS grade, a constant gyro bias of 0.005 rad/s on every
 // axis, added to the rate the filters receive (exactly constant and the same for every seed;
 // the sensor's own random bias is switched off so that the unbiased twin sees none). Each
 // filter runs twice on the same loop, with and without the bias: the difference of their mean
-// force errors over the steady window [10, 20) s of the force-step scenario is the force bias
+// force errors over the steady window [10, 16) s of the force-step scenario is the force bias
 // that the gyro bias causes, and that is what is checked (< 0.02 N on every axis). The mean error
 // against the truth is printed but not checked: at GPS grade it is dominated by the simulated
 // IMU-only attitude wander (1°, τ = 5 s: a tilt error is indistinguishable from a horizontal
@@ -259,11 +286,11 @@ TEST_CASE("issue 11: default gyro-bias EKF and UKF beat a per-axis linear KF on 
 // of the weight), which is there with and without the gyro bias and for every filter.
 TEST_CASE("issue 11: a constant 0.005 rad/s gyro bias leaves < 0.02 N of force bias with the gyro-bias filters",
           "[sim][estimation][issue11][gyro_bias]") {
-  constexpr int kBiasSeeds = 3;
+  constexpr int kBiasSeeds = 2;
   StateSensorParams sensor = StateSensorParams::gps();
   sensor.gyro_bias = 0.0;
   const auto tuning = gust::sim::tuning_for(sensor);
-  std::printf("\nissue 11 gyro bias 0.005 rad/s per axis, GPS grade, force step scenario, mean force error over [10, 20) s "
+  std::printf("\nissue 11 gyro bias 0.005 rad/s per axis, GPS grade, force step scenario, mean force error over [10, 16) s "
               "[N], %d seeds\n",
               kBiasSeeds);
   std::printf("%-13s %-13s %4s  %-26s %-26s %-26s\n", "vehicle", "filter", "seed", "bias-caused x y z",
@@ -281,7 +308,7 @@ TEST_CASE("issue 11: a constant 0.005 rad/s gyro bias leaves < 0.02 N of force b
       Tee tee;
       tee.slots = {{&ekf_b, true}, {&ekf_b0, false}, {&ukf_b, true}, {&ukf_b0, false}, {&ekf, true}, {&ekf0, false}};
       tee.omega_bias = Eigen::Vector3d::Constant(0.005);
-      tee.mean_from = 10.0, tee.mean_to = 20.0;
+      tee.mean_from = 10.0, tee.mean_to = kDuration;
       auto pid = pid_for(v);
       gust::sim::RunOptions opt;
       opt.seed = static_cast<std::uint64_t>(seed);
