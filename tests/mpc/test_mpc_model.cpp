@@ -10,6 +10,8 @@
 #include "gust/mpc/model.hpp"
 #include "gust/numerics/numerical_jacobian.hpp"
 #include "gust/numerics/small_linalg.hpp"
+
+#include <Eigen/Eigenvalues>  // the closed loop's spectral radius (nonsymmetric)
 #include "helpers/random.hpp"
 
 namespace {
