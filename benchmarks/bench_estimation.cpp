@@ -201,10 +201,11 @@ int run(const char* name, const gust::DisturbanceFilterConfig<double>& cfg, cons
 void usage() {
   std::printf(
       "usage: gust_bench_estimation [--csv FILE] [--mass KG] [--inertia IXX,IYY,IZZ]\n"
-      "                             [--filter ekf|ukf|both] [--steps N] [--repeats R] [--callgrind]\n"
+      "                             [--filter ekf|ukf|both] [--steps N] [--repeats R] [--callgrind] [--no-gates]\n"
       "  --csv       closed-loop inputs: t,T,eta_x,eta_y,eta_z,p(3),v(3),roll,pitch,yaw,omega(3)\n"
       "  --steps     synthetic sequence length, and the step count of --callgrind (default 3000)\n"
-      "  --callgrind run exactly --steps steps of one filter inside the instrumented region\n");
+      "  --callgrind run exactly --steps steps of one filter inside the instrumented region\n"
+      "  --no-gates  the chi-square gates off (the defaults before they were on: same work as then)\n");
 }
 
 }  // namespace
@@ -213,7 +214,7 @@ int main(int argc, char** argv) {
   std::string csv, which = "both";
   long steps = 3000;
   int repeats = 20;
-  bool callgrind = false;
+  bool callgrind = false, gates = true;
   double mass = 0.7;
   Eigen::Vector3d inertia(0.007, 0.007, 0.012);  // gust::hummingbird_700g()
   for (int i = 1; i < argc; ++i) {
@@ -230,6 +231,7 @@ int main(int argc, char** argv) {
         return 2;
       }
     } else if (a == "--callgrind") callgrind = true;
+    else if (a == "--no-gates") gates = false;
     else {
       usage();
       return a == "--help" || a == "-h" ? 0 : 2;
@@ -243,6 +245,7 @@ int main(int argc, char** argv) {
   }
   gust::DisturbanceFilterConfig<double> cfg;
   cfg.body = vehicle(mass, inertia);
+  if (!gates) cfg.gate_pos = cfg.gate_vel = cfg.gate_att = cfg.gate_rate = 0;
   std::vector<Sample> seq;
   if (!csv.empty()) {
     if (!read_csv(csv, &seq)) {
