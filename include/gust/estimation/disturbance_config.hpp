@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "gust/core/index.hpp"
+#include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/estimation/disturbance_layout.hpp"
@@ -204,6 +205,15 @@ struct DisturbanceStateLimits {
          bias = Scalar(0.5);
   Vec3<Scalar> torque = Vec3<Scalar>::Constant(Scalar(1e2));
   Scalar thrust = Scalar(1e3);  ///< |T| of an input
+
+  /// The filters' input domain, u = [T, η_prop]: |T| and every |η_i| within the limits (NaN fails).
+  template <class InputT>
+  Status check_input(const InputT& u) const noexcept {
+    if (!(std::abs(u(0)) <= thrust)) return Status::kInvalidArgument;
+    for (int i = 0; i < 3; ++i)
+      if (!(std::abs(u(1 + i)) <= torque(i))) return Status::kInvalidArgument;
+    return Status::kOk;
+  }
   static DisturbanceStateLimits from_config(const DisturbanceFilterConfig<Scalar>& c) {
     DisturbanceStateLimits l;
     l.position = c.max_position;

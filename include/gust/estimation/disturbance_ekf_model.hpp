@@ -177,12 +177,7 @@ struct DisturbanceEkfModel {
 
   Tangent process_noise_diagonal(const State&, const Input&, Scalar dt) const { return q_density * dt; }
 
-  Status check_input(const Input& u) const {
-    if (!(std::abs(u(0)) <= limits.thrust)) return Status::kInvalidArgument;
-    for (int i = 0; i < 3; ++i)
-      if (!(std::abs(u(1 + i)) <= limits.torque(i))) return Status::kInvalidArgument;
-    return Status::kOk;
-  }
+  Status check_input(const Input& u) const { return limits.check_input(u); }
 
   /// Keeps the state in its domain (the Euler angles are canonicalised by normalize()).
   bool saturate(State& x) const {

@@ -174,12 +174,7 @@ struct DisturbanceUkfModel {
     if constexpr (GyroBias) out.template middleCols<3>(dist_idx::bias.start).setZero();
   }
 
-  Status check_input(const Input& u) const {
-    if (!(std::abs(u(0)) <= limits.thrust)) return Status::kInvalidArgument;
-    for (int i = 0; i < 3; ++i)
-      if (!(std::abs(u(1 + i)) <= limits.torque(i))) return Status::kInvalidArgument;
-    return Status::kOk;
-  }
+  Status check_input(const Input& u) const { return limits.check_input(u); }
 
   /// Keeps the mean in its domain (the quaternion is kept unit by boxplus/transition).
   bool saturate(State& x) const {
