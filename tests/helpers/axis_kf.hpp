@@ -30,6 +30,7 @@
 
 #include "gust/estimation/disturbance_config.hpp"
 #include "gust/model/mixer.hpp"
+#include "gust/sim/input_history.hpp"
 #include "gust/sim/scenario.hpp"
 
 namespace gust_test {
@@ -52,15 +53,14 @@ class AxisKf final : public gust::sim::EstimatorAdapter<N> {
   const char* name() const noexcept override { return "axis_kf"; }
   void reset() override {
     initialized_ = false;
-    count_ = 0;
+    history_.clear();
     last_z_t_ = -1e300;
   }
 
   gust::Status update(double t, const gust::sim::StateMeasurement& z, const Commands& esc, double voltage) override {
-    history_[count_ % kHistory] = {t, esc, voltage};
-    ++count_;
+    history_.push(t, esc, voltage);
     if (!(z.t > last_z_t_)) return gust::Status::kOk;  // no new sample: nothing to fuse
-    const Sample& in = at(z.t);
+    const auto& in = history_.at(z.t);
     if (initialized_) {
       const double dt = z.t - t_;
       const double dt2 = dt * dt;
@@ -106,23 +106,8 @@ class AxisKf final : public gust::sim::EstimatorAdapter<N> {
   }
 
  private:
-  struct Sample {
-    double t = 0.0;
-    Commands commands = Commands::Zero();
-    double voltage = 0.0;
-  };
-  static constexpr int kHistory = 64;
 
-  // The newest recorded input at or before t (the oldest kept if none): FilterEstimator's rule.
-  const Sample& at(double t) const {
-    const long newest = static_cast<long>(count_) - 1;
-    const long oldest = count_ > kHistory ? static_cast<long>(count_ - kHistory) : 0;
-    for (long k = newest; k > oldest; --k)
-      if (history_[static_cast<std::size_t>(k % kHistory)].t <= t + 1e-9) return history_[static_cast<std::size_t>(k % kHistory)];
-    return history_[static_cast<std::size_t>(oldest % kHistory)];
-  }
-
-  void take_input(const Sample& in, const gust::sim::StateMeasurement& z) {
+  void take_input(const typename gust::sim::InputHistory<N>::Sample& in, const gust::sim::StateMeasurement& z) {
     typename gust::Mixer<double, N>::Mix mix;
     mixer_.mix(in.commands, in.voltage, mix);
     thrust_acc_W_ = z.state.q_W_B * Eigen::Vector3d(0.0, 0.0, mix.wrench(0) / mass_) + gust::gravity_W<double>();
@@ -134,8 +119,7 @@ class AxisKf final : public gust::sim::EstimatorAdapter<N> {
   double p_a0_;
   bool initialized_ = false;
   double t_ = 0.0, last_z_t_ = -1e300;
-  std::array<Sample, kHistory> history_{};
-  std::size_t count_ = 0;
+  gust::sim::InputHistory<N> history_;
   std::array<Eigen::Vector2d, 3> x_{};
   std::array<Eigen::Matrix2d, 3> P_{};
   Eigen::Vector3d thrust_acc_W_ = Eigen::Vector3d::Zero();

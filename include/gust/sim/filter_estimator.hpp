@@ -26,6 +26,7 @@
 #include "gust/estimation/disturbance_estimator.hpp"
 #include "gust/estimation/disturbance_ukf.hpp"
 #include "gust/estimation/tuning.hpp"
+#include "gust/sim/input_history.hpp"
 #include "gust/sim/metrics.hpp"
 #include "gust/sim/scenario.hpp"
 #include "gust/sim/sensors.hpp"
@@ -54,16 +55,15 @@ class FilterEstimator final : public EstimatorAdapter<N> {
   const char* name() const noexcept override { return name_.c_str(); }
   void reset() override {
     est_.reset();
-    count_ = 0;
+    history_.clear();
     last_z_t_ = -1e300;
   }
 
   Status update(double t, const StateMeasurement& z, const Commands& esc_commands, double voltage) override {
-    history_[count_ % kHistory] = {t, esc_commands, voltage};
-    ++count_;
+    history_.push(t, esc_commands, voltage);
     if (!(z.t > last_z_t_)) return est_.filter().initialized() ? Status::kOk : Status::kNotInitialized;
     last_z_t_ = z.t;
-    const Sample& in = at(z.t);
+    const auto& in = history_.at(z.t);
     const VehicleMeasurement<double> m =
         Filter::kAttitudeForm == AttitudeForm::kQuaternion
             ? VehicleMeasurement<double>::from_quaternion(z.state.p_W, z.state.v_W, z.state.q_W_B, z.state.omega_B)
@@ -89,21 +89,6 @@ class FilterEstimator final : public EstimatorAdapter<N> {
   FrontEnd& front_end() noexcept { return est_; }
 
  private:
-  struct Sample {
-    double t = 0.0;
-    Commands commands = Commands::Zero();
-    double voltage = 0.0;
-  };
-  static constexpr int kHistory = 64;
-
-  /// The newest recorded input at or before time t (the oldest kept if none).
-  const Sample& at(double t) const {
-    const long newest = static_cast<long>(count_) - 1;
-    const long oldest = count_ > kHistory ? static_cast<long>(count_ - kHistory) : 0;
-    for (long k = newest; k > oldest; --k)
-      if (history_[static_cast<std::size_t>(k % kHistory)].t <= t + 1e-9) return history_[static_cast<std::size_t>(k % kHistory)];
-    return history_[static_cast<std::size_t>(oldest % kHistory)];
-  }
 
   void record(double t, const VehicleMeasurement<double>& m) {
     char buf[40];
@@ -125,8 +110,7 @@ class FilterEstimator final : public EstimatorAdapter<N> {
   std::string name_;
   FrontEnd est_;
   std::ostream* inputs_ = nullptr;
-  std::array<Sample, kHistory> history_{};
-  std::size_t count_ = 0;
+  InputHistory<N> history_;
   double last_z_t_ = -1e300;
 };
 
