@@ -5,9 +5,10 @@
 # the library and the other examples build on a machine that has only Eigen.
 find_package(CLI11 2 CONFIG QUIET)
 if(NOT CLI11_FOUND)
-  message(STATUS "gust: CLI11 not found (Debian: libcli11-dev): gust_fit_rotor_map is not built")
+  message(STATUS "gust: CLI11 not found (Debian: libcli11-dev): the example tools are not built")
 else()
   add_executable(gust_fit_rotor_map gust_fit_rotor_map.cpp)
+  target_include_directories(gust_fit_rotor_map PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(gust_fit_rotor_map PRIVATE gust::gust gust_project_options CLI11::CLI11)
 endif()
 
@@ -117,18 +118,31 @@ if(CLI11_FOUND AND GUST_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
   endif()
 endif()
 
-# Runs one of the paper's scenarios in the simulator and writes the CSV log.
-add_executable(gust_sim gust_sim.cpp)
-target_include_directories(gust_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gust_sim PRIVATE gust::gust gust_project_options)
+# The simulator tools share their controllers, filters and scenario runner, compiled once into
+# gust_examples_common (three files, so two cores build them side by side); each tool's own file
+# then only parses its arguments (CLI11) and prints.
+if(CLI11_FOUND)
+  add_library(gust_examples_common STATIC common/setup_controllers.cpp common/setup_estimators.cpp
+                                          common/setup_run.cpp)
+  target_include_directories(gust_examples_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(gust_examples_common PUBLIC gust::gust PRIVATE gust_project_options)
 
-# The main demo: landings through 3/10/12 m/s gusts, each controller with and without compensation.
-add_executable(gust_demo gust_demo.cpp)
-target_include_directories(gust_demo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(gust_demo PRIVATE GUST_DEMO_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gust_demo_out")
-target_link_libraries(gust_demo PRIVATE gust::gust gust_project_options)
-
-# The paper's weight-drop experiment: EKF/UKF force and torque estimates vs truth (CSV + SVG).
-add_executable(gust_weight_drop gust_weight_drop.cpp)
-target_include_directories(gust_weight_drop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gust_weight_drop PRIVATE gust::gust gust_project_options)
+  # Runs one of the paper's scenarios in the simulator and writes the CSV log.
+  add_executable(gust_sim gust_sim.cpp)
+  # The main demo: landings through 3/10/12 m/s gusts, each controller with and without compensation.
+  add_executable(gust_demo gust_demo.cpp)
+  target_compile_definitions(gust_demo PRIVATE GUST_DEMO_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gust_demo_out")
+  # The paper's weight-drop experiment: EKF/UKF force and torque estimates vs truth (CSV + SVG).
+  add_executable(gust_weight_drop gust_weight_drop.cpp)
+  foreach(tool gust_sim gust_demo gust_weight_drop)
+    target_link_libraries(${tool} PRIVATE gust_examples_common gust_project_options CLI11::CLI11)
+  endforeach()
+  # A tool's own file parses arguments (CLI11, costly to compile) and prints: it has no hot code,
+  # so it is compiled without optimisation whatever the build type (gust_fit_rotor_map: its fit is
+  # a few small least-squares problems).
+  set_source_files_properties(gust_sim.cpp gust_demo.cpp gust_weight_drop.cpp gust_fit_rotor_map.cpp
+                              PROPERTIES COMPILE_OPTIONS -O0)
+  if(GUST_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/tool_tests.cmake)
+  endif()
+endif()

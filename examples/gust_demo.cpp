@@ -5,27 +5,15 @@
 //
 //   gust_demo [--out DIR] [--speeds 3,10,12] [--seed N]
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/setup.hpp"
 #include "common/svg_plot.hpp"
 #include "gust/sim/metrics.hpp"
-#include "gust/sim/scenarios.hpp"
-
-namespace {
-std::vector<double> parse_list(const std::string& s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::atof(item.c_str()));
-  return v;
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   // By default the logs go into the build tree (GUST_DEMO_OUT_DIR, set by CMake), never into
@@ -35,18 +23,20 @@ int main(int argc, char** argv) {
 #else
   std::string out_dir = "gust_demo_out";
 #endif
+  std::string speeds_text, seed_text;
+  CLI::App app{"Vertical landings through a fan jet (paper Table I), each controller with and without compensation.",
+               "gust_demo"};
+  app.add_option("--out", out_dir, "directory for the CSV logs and SVG plots")->type_name("DIR");
+  app.add_option("--speeds", speeds_text, "jet speeds in m/s (default 3,10,12)")
+      ->check(gust_examples::list_in(0.0, 50.0, "--speeds needs numbers in [0, 50] m/s, e.g. 3,10,12"));
+  app.add_option("--seed", seed_text, "random seed (default 1)")
+      ->check(gust_examples::integer_in(1e18, "--seed needs an integer in [0, 1e18]"));
+  const int rc = gust_examples::parse_or_usage(app, argc, argv, "gust_demo");
+  if (rc != 0) return rc < 0 ? 0 : rc;
   std::vector<double> speeds = {3.0, 10.0, 12.0};
+  if (!speeds_text.empty()) gust_examples::parse_list(speeds_text, 0.0, 50.0, speeds);
   unsigned long long seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
-    else if (a == "--speeds" && i + 1 < argc) speeds = parse_list(argv[++i]);
-    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
-    else {
-      std::fprintf(stderr, "usage: gust_demo [--out DIR] [--speeds 3,10,12] [--seed N]\n");
-      return 2;
-    }
-  }
+  if (!seed_text.empty()) gust_examples::parse_count(seed_text, 1e18, seed);
   const auto variants = gust_examples::demo_variants();
   try {
     std::filesystem::create_directories(out_dir);
@@ -56,7 +46,7 @@ int main(int argc, char** argv) {
     std::printf("\n");
     std::vector<std::vector<double>> dev(variants.size(), std::vector<double>(speeds.size()));
     for (std::size_t s = 0; s < speeds.size(); ++s) {
-      const auto scenario = gust::sim::gust_landing_scenario(speeds[s]);
+      const auto scenario = gust_examples::gust_landing_scenario(speeds[s]);
       gust_examples::SvgPlot fig("landing through a " + std::to_string(static_cast<int>(speeds[s])) +
                                  " m/s gust: horizontal error");
       auto& panel = fig.add_panel("x error [cm]");
@@ -66,10 +56,12 @@ int main(int argc, char** argv) {
         auto est = gust_examples::make_estimator(variants[k].estimator);
         const std::string stem = out_dir + "/" + scenario.name + "_" + variants[k].label;
         std::ofstream csv(stem + ".csv");
+        if (!csv) throw std::runtime_error("cannot write " + stem + ".csv");
         gust::sim::RunOptions opt;
         opt.seed = seed;
         opt.csv = &csv;
-        const auto r = gust::sim::run_scenario<4>(scenario, *ctrl, est.get(), opt);
+        const auto r = gust_examples::run(scenario, *ctrl, est.get(), opt);
+        if (!gust_examples::close_written(csv)) throw std::runtime_error("error writing " + stem + ".csv");
         dev[k][s] = gust::sim::max_horizontal_deviation(r.trace);
         gust_examples::Series series{variants[k].label, {}, {}, colors[k % 6]};
         for (const auto& row : r.trace) {
@@ -90,6 +82,10 @@ int main(int argc, char** argv) {
     std::printf("logs and plots in %s/\n", out_dir.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gust_demo: %s\n", e.what());
+    return 1;
+  }
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "gust_demo: error writing to standard output\n");
     return 1;
   }
   return 0;

@@ -10,7 +10,6 @@
 // malformed input (including a thrust that falls with the command), no fit, or a failed
 // write, 2 bad usage, 3 the fitted map fails RotorMap::validate_on (nothing is written).
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <exception>
@@ -21,10 +20,11 @@
 #include <map>
 #include <sstream>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "common/cli.hpp"
 
 #include "gust/model/rotor_calibration.hpp"
 #include "gust/model/rotor_map.hpp"
@@ -44,48 +44,11 @@ struct Args {
   gust::CalibrationOptions fit;
 };
 
-// Strict, locale-independent number: the whole string, finite, within [lo, hi]. CLI11's own
-// conversion accepts "nan", "inf" and wraps "-1" into an unsigned, so numbers are parsed here.
-bool parse_finite(const std::string& s, double lo, double hi, double& x) {
-  const char* first = s.data();
-  const char* last = s.data() + s.size();
-  if (first != last && *first == '+') ++first;
-  const auto r = std::from_chars(first, last, x);
-  return !s.empty() && r.ec == std::errc() && r.ptr == last && std::isfinite(x) && x >= lo && x <= hi;
-}
-
-bool parse_pair(const std::string& s, double lo, double hi, double& a, double& b) {
-  const std::size_t sep = s.find_first_of(":,");
-  return sep != std::string::npos && parse_finite(s.substr(0, sep), lo, hi, a) &&
-         parse_finite(s.substr(sep + 1), lo, hi, b);
-}
-
-// CLI11 validators: an empty string accepts, anything else is the usage error.
-CLI::Validator number_in(double lo, double hi, const std::string& what) {
-  return CLI::Validator(
-      [lo, hi, what](std::string& s) {
-        double x = 0;
-        return parse_finite(s, lo, hi, x) ? std::string() : what + " (got '" + s + "')";
-      },
-      "NUMBER");
-}
-CLI::Validator integer_in(double hi, const std::string& what) {
-  return CLI::Validator(
-      [hi, what](std::string& s) {
-        double x = 0;
-        const bool digits = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
-        return digits && parse_finite(s, 0.0, hi, x) ? std::string() : what + " (got '" + s + "')";
-      },
-      "INTEGER");
-}
-CLI::Validator pair_in(double lo, double hi, const std::string& what) {
-  return CLI::Validator(
-      [lo, hi, what](std::string& s) {
-        double a = 0, b = 0;
-        return parse_pair(s, lo, hi, a, b) ? std::string() : what + " (got '" + s + "')";
-      },
-      "LO:HI");
-}
+using gust_examples::integer_in;
+using gust_examples::number_in;
+using gust_examples::pair_in;
+using gust_examples::parse_finite;
+using gust_examples::parse_pair;
 
 // Returns 0 when the arguments are fine, 2 after printing a usage error, -1 after --help.
 int parse_args(int argc, char** argv, Args& args) {

@@ -5,61 +5,41 @@
 //   gust_sim --scenario gust_landing_10 --controller pid --estimator oracle --out run.csv
 //   gust_sim --list
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
-#include <iostream>
 #include <string>
 
+#include "common/cli.hpp"
 #include "common/setup.hpp"
 #include "common/svg_plot.hpp"
 #include "gust/sim/metrics.hpp"
-#include "gust/sim/scenarios.hpp"
-
-namespace {
-void usage(std::FILE* to) {
-  std::fprintf(to,
-               "usage: gust_sim [--scenario NAME] [--controller pid] [--estimator none|oracle|ekf|ukf]\n"
-               "                [--no-feedforward] [--sensor mocap|gps|perfect] [--seed N]\n"
-               "                [--out FILE.csv] [--plot FILE.svg] [--list]\n");
-}
-}  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_name = "hover", controller = "pid", estimator = "none", sensor = "mocap", out, plot;
-  bool feedforward = true;
-  unsigned long long seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "gust_sim: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--scenario") scenario_name = value();
-    else if (a == "--controller") controller = value();
-    else if (a == "--estimator") estimator = value();
-    else if (a == "--sensor") sensor = value();
-    else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
-    else if (a == "--out") out = value();
-    else if (a == "--plot") plot = value();
-    else if (a == "--no-feedforward") feedforward = false;
-    else if (a == "--list") {
-      for (const auto& n : gust::sim::scenario_names()) std::printf("%s\n", n.c_str());
-      return 0;
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "gust_sim: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
+  std::string scenario_name = "hover", controller = "pid", estimator = "none", sensor = "mocap", out, plot, seed_text;
+  bool no_feedforward = false, list = false;
+  CLI::App app{"Runs one of the paper's scenarios in gust's simulator and prints its figures of merit.", "gust_sim"};
+  app.add_option("--scenario", scenario_name, "scenario (--list shows them)");
+  app.add_option("--controller", controller, "position controller")->check(CLI::IsMember({"pid", "mpc", "mpc_slack"}));
+  app.add_option("--estimator", estimator, "disturbance estimator")
+      ->check(CLI::IsMember({"none", "oracle", "ekf", "ukf"}));
+  app.add_flag("--no-feedforward", no_feedforward, "do not feed the estimate forward");
+  app.add_option("--sensor", sensor, "state-estimator grade")->check(CLI::IsMember({"mocap", "gps", "perfect"}));
+  app.add_option("--seed", seed_text, "random seed (default 1)")
+      ->check(gust_examples::integer_in(1e18, "--seed needs an integer in [0, 1e18]"));
+  app.add_option("--out", out, "write every signal to this CSV file")->type_name("FILE.csv");
+  app.add_option("--plot", plot, "write an SVG plot")->type_name("FILE.svg");
+  app.add_flag("--list", list, "list the scenarios and exit");
+  const int rc = gust_examples::parse_or_usage(app, argc, argv, "gust_sim");
+  if (rc != 0) return rc < 0 ? 0 : rc;
+  if (list) {
+    for (const auto& n : gust_examples::scenario_names()) std::printf("%s\n", n.c_str());
+    return 0;
   }
+  const bool feedforward = !no_feedforward;
+  unsigned long long seed = 1;
+  if (!seed_text.empty()) gust_examples::parse_count(seed_text, 1e18, seed);
   try {
     const gust::sim::StateSensorParams sp = gust_examples::sensor_by_name(sensor);
-    const auto scenario = gust::sim::scenario_by_name(scenario_name, sp);
+    const auto scenario = gust_examples::scenario_by_name(scenario_name, sp);
     auto ctrl = gust_examples::make_controller(controller, feedforward);
     auto est = gust_examples::make_estimator(estimator, sp, scenario.sim.vehicle);
     std::ofstream csv;
@@ -70,7 +50,7 @@ int main(int argc, char** argv) {
       if (!csv) throw std::runtime_error("cannot write " + out);
       opt.csv = &csv;
     }
-    const auto r = gust::sim::run_scenario<4>(scenario, *ctrl, est.get(), opt);
+    const auto r = gust_examples::run(scenario, *ctrl, est.get(), opt);
     const auto vz = gust::sim::vertical_error_range(r.trace);
     std::printf("scenario %s (%s), controller %s%s, estimator %s, sensor %s, seed %llu\n", scenario.name.c_str(),
                 scenario.description.c_str(), controller.c_str(), feedforward ? "" : " (no feed-forward)",
@@ -79,7 +59,10 @@ int main(int argc, char** argv) {
     std::printf("  max cross-track error     %.1f cm\n", 100 * gust::sim::max_cross_track(r.trace));
     std::printf("  vertical error            %.1f … %.1f cm\n", 100 * vz.first, 100 * vz.second);
     std::printf("  controller / estimator non-ok calls  %d / %d\n", r.controller_errors, r.estimator_errors);
-    if (!out.empty()) std::printf("  wrote %s (%zu rows)\n", out.c_str(), r.trace.size());
+    if (!out.empty()) {
+      if (!gust_examples::close_written(csv)) throw std::runtime_error("error writing " + out);
+      std::printf("  wrote %s (%zu rows)\n", out.c_str(), r.trace.size());
+    }
     if (!plot.empty()) {
       gust_examples::SvgPlot fig(scenario.name + " — " + controller + ", estimator " + estimator);
       auto& pos = fig.add_panel("position error [cm]");
@@ -111,6 +94,10 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gust_sim: %s\n", e.what());
+    return 1;
+  }
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "gust_sim: error writing to standard output\n");
     return 1;
   }
   return 0;

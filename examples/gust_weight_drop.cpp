@@ -9,75 +9,49 @@
 //   gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]
 //                    [--force-accel-density A] [--torque-accel-density A] [--seed N]
 //                    [--out run.csv] [--plot run.svg] [--inputs inputs.csv]
+#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <string>
 
+#include "common/cli.hpp"
 #include "common/setup.hpp"
 #include "common/svg_plot.hpp"
-#include "gust/sim/filter_estimator.hpp"
-#include "gust/sim/scenarios.hpp"
-
-namespace {
-/// The filter with this run's tuning, recording its inputs when `inputs` is open.
-template <class Estimator>
-std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_filter(const std::string& name,
-                                                            const gust::sim::Scenario<4>& scenario,
-                                                            const gust::DisturbanceFilterConfig<double>& tuning,
-                                                            std::ofstream& inputs) {
-  auto e = std::make_unique<Estimator>(name, scenario.sim.vehicle, tuning);
-  if (inputs.is_open()) e->record_inputs(&inputs);
-  return e;
-}
-
-void usage(std::FILE* to) {
-  std::fprintf(to,
-               "usage: gust_weight_drop [--filter ekf|ukf] [--sensor mocap|gps|perfect] [--rate HZ] [--feedforward]\n"
-               "                        [--force-accel-density A] [--torque-accel-density A] [--seed N]\n"
-               "                        [--out FILE.csv] [--plot FILE.svg] [--inputs FILE.csv]\n");
-}
-}  // namespace
+#include "gust/sim/metrics.hpp"
 
 int main(int argc, char** argv) {
   std::string filter = "ekf", sensor = "mocap", out = "weight_drop.csv", plot = "weight_drop.svg", inputs;
-  double rate = 100.0, force_density = NAN, torque_density = NAN;
+  std::string rate_text, force_text, torque_text, seed_text;
   bool feedforward = false;
+  CLI::App app{"The paper's weight-drop experiment: EKF/UKF force and torque estimates against the truth.",
+               "gust_weight_drop"};
+  app.add_option("--filter", filter, "disturbance filter")->check(CLI::IsMember({"ekf", "ukf"}));
+  app.add_option("--sensor", sensor, "state-estimator grade")->check(CLI::IsMember({"mocap", "gps", "perfect"}));
+  app.add_option("--rate", rate_text, "estimator rate in Hz (default 100)")
+      ->check(gust_examples::number_in(1.0, 1000.0, "--rate needs a number of Hz in [1, 1000]"));
+  app.add_flag("--feedforward", feedforward, "feed the estimate forward to the PID");
+  app.add_option("--force-accel-density", force_text, "force random walk [m/s^2/sqrt(s)] (default: the tuning's)")
+      ->check(gust_examples::number_in(1e-9, 1e3, "--force-accel-density needs a number in [1e-9, 1e3]"));
+  app.add_option("--torque-accel-density", torque_text, "torque random walk [rad/s^2/sqrt(s)] (default: the tuning's)")
+      ->check(gust_examples::number_in(1e-9, 1e4, "--torque-accel-density needs a number in [1e-9, 1e4]"));
+  app.add_option("--seed", seed_text, "random seed (default 1)")
+      ->check(gust_examples::integer_in(1e18, "--seed needs an integer in [0, 1e18]"));
+  app.add_option("--out", out, "CSV log of the run")->type_name("FILE.csv");
+  app.add_option("--plot", plot, "SVG plot of estimate and truth")->type_name("FILE.svg");
+  app.add_option("--inputs", inputs, "record the filter's inputs (for gust_bench_estimation)")->type_name("FILE.csv");
+  const int rc = gust_examples::parse_or_usage(app, argc, argv, "gust_weight_drop");
+  if (rc != 0) return rc < 0 ? 0 : rc;
+  double rate = 100.0, force_density = NAN, torque_density = NAN;
   unsigned long long seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "gust_weight_drop: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--filter") filter = value();
-    else if (a == "--sensor") sensor = value();
-    else if (a == "--rate") rate = std::atof(value().c_str());
-    else if (a == "--force-accel-density") force_density = std::atof(value().c_str());
-    else if (a == "--torque-accel-density") torque_density = std::atof(value().c_str());
-    else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
-    else if (a == "--out") out = value();
-    else if (a == "--plot") plot = value();
-    else if (a == "--inputs") inputs = value();
-    else if (a == "--feedforward") feedforward = true;
-    else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "gust_weight_drop: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
-  }
+  if (!rate_text.empty()) gust_examples::parse_finite(rate_text, 1.0, 1000.0, rate);
+  if (!force_text.empty()) gust_examples::parse_finite(force_text, 1e-9, 1e3, force_density);
+  if (!torque_text.empty()) gust_examples::parse_finite(torque_text, 1e-9, 1e4, torque_density);
+  if (!seed_text.empty()) gust_examples::parse_count(seed_text, 1e18, seed);
   try {
-    if (filter != "ekf" && filter != "ukf") throw std::invalid_argument("--filter must be ekf or ukf");
     const gust::sim::StateSensorParams sp = gust_examples::sensor_by_name(sensor);
     constexpr double t_cut = 10.0;
-    auto scenario = gust::sim::weight_drop_scenario(sp, t_cut, 16.0);
+    auto scenario = gust_examples::weight_drop_scenario(sp, t_cut, 16.0);
     scenario.estimator_rate_hz = rate;
     auto tuning = gust_examples::estimator_tuning(sp);
     if (std::isfinite(force_density)) tuning.force_accel_density = force_density;
@@ -87,15 +61,18 @@ int main(int argc, char** argv) {
       inputs_csv.open(inputs);
       if (!inputs_csv) throw std::runtime_error("cannot write " + inputs);
     }
-    const auto est = filter == "ekf" ? make_filter<gust::sim::EkfEstimator>(filter, scenario, tuning, inputs_csv)
-                                     : make_filter<gust::sim::UkfEstimator>(filter, scenario, tuning, inputs_csv);
+    const auto est = gust_examples::make_estimator(filter, tuning, scenario.sim.vehicle,
+                                                   inputs_csv.is_open() ? &inputs_csv : nullptr);
     auto ctrl = gust_examples::make_controller("pid", feedforward);
     std::ofstream csv(out);
     if (!csv) throw std::runtime_error("cannot write " + out);
     gust::sim::RunOptions opt;
     opt.seed = seed;
     opt.csv = &csv;
-    const auto r = gust::sim::run_scenario<4>(scenario, *ctrl, est.get(), opt);
+    const auto r = gust_examples::run(scenario, *ctrl, est.get(), opt);
+    if (!gust_examples::close_written(csv)) throw std::runtime_error("error writing " + out);
+    if (inputs_csv.is_open() && !gust_examples::close_written(inputs_csv))
+      throw std::runtime_error("error writing " + inputs);
     const auto f = gust::sim::disturbance_step_figures(r.trace, t_cut, 3.0);
     std::printf("weight drop (0.1 kg cut at t = %.0f s), %s at %.0f Hz, %s-grade state, PID%s, seed %llu\n", t_cut,
                 filter.c_str(), rate, sensor.c_str(), feedforward ? " + compensation" : " (estimate not fed back)",
@@ -140,6 +117,10 @@ int main(int argc, char** argv) {
     std::printf("  wrote %s\n", plot.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gust_weight_drop: %s\n", e.what());
+    return 1;
+  }
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "gust_weight_drop: error writing to standard output\n");
     return 1;
   }
   return 0;

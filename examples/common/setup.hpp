@@ -1,68 +1,59 @@
-// Builds controllers and disturbance estimators by name for the example programs, so gust_sim
-// and gust_demo offer the same choices: controllers "pid" (paper §IV-C) and, with the MPC stage,
-// "mpc" and "mpc_slack" (§IV-D); estimators "none", "oracle" (the simulator's truth) and, with
-// the estimation stage, "ekf" and "ukf" (§III).
+// Builds controllers and disturbance estimators by name for the example programs, so gust_sim,
+// gust_demo and gust_weight_drop offer the same choices: controllers "pid" (paper §IV-C), "mpc"
+// and "mpc_slack" (§IV-D); estimators "none", "oracle" (the simulator's truth), "ekf" and "ukf"
+// (§III). The definitions are compiled once into the gust_examples_common library (setup_*.cpp),
+// so each tool's own file stays cheap to compile: it instantiates none of the filters, the MPC
+// the simulator or the scenarios.
 #pragma once
 
 #include <memory>
-#include <stdexcept>
+#include <ostream>
 #include <string>
 #include <vector>
 
-#include "gust/control/pid.hpp"
-#include "gust/mpc/mpc_controller.hpp"
-#include "gust/sim/filter_estimator.hpp"
+#include "gust/control/controller.hpp"
+#include "gust/estimation/disturbance_config.hpp"
+#include "gust/model/vehicle.hpp"
 #include "gust/sim/scenario.hpp"
 
 namespace gust_examples {
 
-/// State-estimator output models by name: "mocap", "gps", "perfect" (gust/sim/sensors.hpp).
-inline gust::sim::StateSensorParams sensor_by_name(const std::string& name) {
-  if (name == "mocap") return gust::sim::StateSensorParams::mocap();
-  if (name == "gps") return gust::sim::StateSensorParams::gps();
-  if (name == "perfect") return gust::sim::StateSensorParams::perfect();
-  throw std::invalid_argument("unknown sensor '" + name + "' (one of: mocap, gps, perfect)");
-}
+/// State-estimator output models by name: "mocap", "gps", "perfect" (gust/sim/sensors.hpp);
+/// throws std::invalid_argument naming the choices.
+gust::sim::StateSensorParams sensor_by_name(const std::string& name);
 
-inline std::unique_ptr<gust::PositionController<double>> make_controller(const std::string& name, bool feedforward) {
-  if (name == "pid") {
-    gust::PidPositionController<double>::Config c;
-    c.disturbance_feedforward = feedforward;
-    return std::make_unique<gust::PidPositionController<double>>(c);
-  }
-  if (name == "mpc" || name == "mpc_slack") {
-    // The Hummingbird preset as named (MpcConfig::hummingbird()), RTI; "mpc_slack"
-    // adds its soft cross-track constraint.
-    if (name == "mpc_slack") {
-      auto c = gust::mpc::SoftMpcController<double>::default_config();
-      c.disturbance_feedforward = feedforward;
-      return std::make_unique<gust::mpc::SoftMpcController<double>>(c);
-    }
-    gust::mpc::MpcControllerConfig<double> c;
-    c.disturbance_feedforward = feedforward;
-    return std::make_unique<gust::mpc::MpcController<double>>(c);
-  }
-  throw std::invalid_argument("unknown controller '" + name + "' (one of: pid, mpc, mpc_slack)");
-}
+/// "pid", "mpc" (the Hummingbird preset, MpcConfig::hummingbird(), RTI) or "mpc_slack" (the same
+/// with its soft cross-track constraint); throws std::invalid_argument for another name.
+std::unique_ptr<gust::PositionController<double>> make_controller(const std::string& name, bool feedforward);
 
 /// The disturbance filters' tuning for a state-estimator grade: measurement noise from the
 /// sensor model, σ_f / σ_η the library defaults (docs/estimation.md, "Tuning").
-inline gust::DisturbanceFilterConfig<double> estimator_tuning(
-    const gust::sim::StateSensorParams& sensor = gust::sim::StateSensorParams::mocap()) {
-  return gust::sim::tuning_for(sensor);
-}
+gust::DisturbanceFilterConfig<double> estimator_tuning(const gust::sim::StateSensorParams& sensor);
 
-/// "ekf" / "ukf": gust's filters through the autopilot front end, same noise settings, run at
-/// the scenario's estimator rate (100 Hz by default).
+/// "none" (nullptr), "oracle", "ekf" / "ukf" (gust's filters through the autopilot front end at
+/// the scenario's estimator rate). `record_inputs`, when set, receives the filter's inputs as
+/// CSV (gust_bench_estimation replays them). Throws std::invalid_argument for another name.
+std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_estimator(const std::string& name,
+                                                               const gust::DisturbanceFilterConfig<double>& tuning,
+                                                               const gust::VehicleParams<double, 4>& vehicle,
+                                                               std::ostream* record_inputs = nullptr);
+
 inline std::unique_ptr<gust::sim::EstimatorAdapter<4>> make_estimator(
     const std::string& name, const gust::sim::StateSensorParams& sensor = gust::sim::StateSensorParams::mocap(),
     const gust::VehicleParams<double, 4>& vehicle = gust::hummingbird_700g<double>()) {
-  if (name == "none") return nullptr;
-  if (name == "oracle") return std::make_unique<gust::sim::OracleEstimator<4>>();
-  if (name == "ekf") return std::make_unique<gust::sim::EkfEstimator>("ekf", vehicle, estimator_tuning(sensor));
-  if (name == "ukf") return std::make_unique<gust::sim::UkfEstimator>("ukf", vehicle, estimator_tuning(sensor));
-  throw std::invalid_argument("unknown estimator '" + name + "' (one of: none, oracle, ekf, ukf)");
+  return make_estimator(name, estimator_tuning(sensor), vehicle);
 }
+
+/// The paper's scenarios of gust/sim/scenarios.hpp, compiled once: by name (see
+/// gust::sim::scenario_names()), the landing through a fan jet and the weight drop.
+gust::sim::Scenario<4> scenario_by_name(const std::string& name, const gust::sim::StateSensorParams& sensor);
+std::vector<std::string> scenario_names();
+gust::sim::Scenario<4> gust_landing_scenario(double wind_speed);
+gust::sim::Scenario<4> weight_drop_scenario(const gust::sim::StateSensorParams& sensor, double t_cut, double duration);
+
+/// gust::sim::run_scenario<4>, compiled once.
+gust::sim::RunResult<4> run(const gust::sim::Scenario<4>& scenario, gust::PositionController<double>& controller,
+                            gust::sim::EstimatorAdapter<4>* estimator, const gust::sim::RunOptions& opt);
 
 /// The controller/estimator combinations gust_demo compares (the rows of the paper's Table I
 /// that this build can fly); the first row is the baseline.

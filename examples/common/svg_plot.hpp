@@ -101,6 +101,9 @@ class SvgPlot {
           << escape(x_label_) << "</text>\n";
     }
     f << "</svg>\n";
+    // A full disk shows only when the buffer reaches the file.
+    f.close();
+    if (f.fail()) throw std::runtime_error("error writing " + path);
   }
 
  private:

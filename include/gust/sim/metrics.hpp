@@ -140,4 +140,47 @@ EstimateStepFigures estimate_step_figures(const std::vector<TraceRow<N>>& trace,
   return f;
 }
 
+/// Figures of a disturbance step (paper Fig. 6): per axis, the t90 rise time of the force and
+/// torque estimates after t_step (NaN for an axis whose truth changes by less than min_change)
+/// and their steady-state spread over [t_step + steady_from, end].
+struct DisturbanceStepFigures {
+  Eigen::Vector3d force_t90 = Eigen::Vector3d::Constant(NAN), torque_t90 = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d force_sigma = Eigen::Vector3d::Constant(NAN), torque_sigma = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d force_error = Eigen::Vector3d::Constant(NAN), torque_error = Eigen::Vector3d::Constant(NAN);
+  /// The slowest axis that steps (NaN if none does).
+  double force_t90_max() const { return max_finite(force_t90); }
+  double torque_t90_max() const { return max_finite(torque_t90); }
+  static double max_finite(const Eigen::Vector3d& v) {
+    double m = NAN;
+    for (int i = 0; i < 3; ++i)
+      if (std::isfinite(v(i))) m = std::isfinite(m) ? std::max(m, v(i)) : v(i);
+    return m;
+  }
+};
+
+template <int N>
+DisturbanceStepFigures disturbance_step_figures(const std::vector<TraceRow<N>>& trace, double t_step,
+                                                double steady_from, double min_force_change = 0.05,
+                                                double min_torque_change = 0.005) {
+  DisturbanceStepFigures f;
+  for (int i = 0; i < 3; ++i) {
+    const auto fe = [i](const TraceRow<N>& r) { return r.estimate.force_W(i); };
+    const auto ft = [i](const TraceRow<N>& r) { return r.f_ext_true(i); };
+    const auto te = [i](const TraceRow<N>& r) { return r.estimate.torque_B(i); };
+    const auto tt = [i](const TraceRow<N>& r) { return r.eta_ext_true(i); };
+    const EstimateStepFigures a = estimate_step_figures<N>(trace, t_step, steady_from, fe, ft);
+    const EstimateStepFigures b = estimate_step_figures<N>(trace, t_step, steady_from, te, tt);
+    double before_f = 0, after_f = 0, before_t = 0, after_t = 0;
+    for (const auto& r : trace) {
+      if (r.t < t_step) before_f = r.f_ext_true(i), before_t = r.eta_ext_true(i);
+      after_f = r.f_ext_true(i), after_t = r.eta_ext_true(i);
+    }
+    if (std::abs(after_f - before_f) >= min_force_change) f.force_t90(i) = a.t90;
+    if (std::abs(after_t - before_t) >= min_torque_change) f.torque_t90(i) = b.t90;
+    f.force_sigma(i) = a.sigma, f.force_error(i) = a.final_error;
+    f.torque_sigma(i) = b.sigma, f.torque_error(i) = b.final_error;
+  }
+  return f;
+}
+
 }  // namespace gust::sim

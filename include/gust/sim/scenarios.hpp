@@ -105,6 +105,8 @@ inline Scenario<4> ground_effect_scenario(const StateSensorParams& sensor = Stat
 /// (c) Vertical landing through the jet of a fan blowing along +x at `wind_speed` (3, 10, 12 m/s).
 inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorParams& sensor = StateSensorParams::mocap()) {
   namespace g = scenario_geometry;
+  if (!(wind_speed >= 0.0 && wind_speed <= 100.0))
+    throw std::invalid_argument("gust_landing_scenario: wind_speed must be in [0, 100] m/s");
   Scenario<4> s;
   s.name = "gust_landing_" + std::to_string(static_cast<int>(std::lround(wind_speed)));
   s.description = "vertical landing at 0.4 m/s from 2.5 m through a fan jet (axis at 1.25 m, radius 0.4 m)";
