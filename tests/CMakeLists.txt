@@ -21,9 +21,13 @@ add_library(gust_alloc_counter OBJECT helpers/alloc_counter.cpp)
 target_link_libraries(gust_alloc_counter PRIVATE gust::gust gust_project_options gust_test_helpers)
 
 
-# gust_add_test_area(<area> [LIBS ...]) builds tests/<area>/test_*.cpp into gust_tests_<area>.
+# gust_add_test_area(<area> [UNITY] [LIBS ...]) builds tests/<area>/test_*.cpp into gust_tests_<area>.
+# UNITY compiles the area's files as one translation unit: worth it where they instantiate the
+# same filters and simulator (estimation, sim: about half the CPU time of separate files), not
+# where each file instantiates something else (model, mpc: no gain, and one slow, large unit).
+# Files of a UNITY area must not reuse a name at namespace scope (anonymous namespaces included).
 function(gust_add_test_area area)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "UNITY" "" "LIBS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
   if(NOT sources)
     return()
@@ -32,6 +36,9 @@ function(gust_add_test_area area)
   add_executable(${exe} ${sources} $<TARGET_OBJECTS:gust_catch_main> $<TARGET_OBJECTS:gust_alloc_counter>)
   target_link_libraries(${exe} PRIVATE gust::gust gust_project_options gust_test_helpers
                                        Catch2::Catch2 ${ARG_LIBS})
+  if(ARG_UNITY)
+    set_target_properties(${exe} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  endif()
   catch_discover_tests(${exe} TEST_PREFIX "${area}/" TEST_SPEC "~[.soak]")
   add_test(NAME ${area}/meta/test_case_names_are_ctest_safe
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${exe}> -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
@@ -52,9 +59,9 @@ gust_add_test_area(core)
 gust_add_test_area(geometry)
 gust_add_test_area(numerics)
 gust_add_test_area(model)
-gust_add_test_area(estimation)
+gust_add_test_area(estimation UNITY)
 gust_add_test_area(control)
-gust_add_test_area(sim)
+gust_add_test_area(sim UNITY)
 if(GUST_WITH_IPOPT)
   gust_add_test_area(mpc LIBS gust_ipopt)
 else()

@@ -42,7 +42,7 @@ gust_test::HoverSim make_sim(const gust::VehicleParams<double, 6>& v, unsigned s
   return sim;
 }
 
-enum class Input { kWrench, kNormalized, kNormalizedTorqueUnknown };
+enum class FrontEndInput { kWrench, kNormalized, kNormalizedTorqueUnknown };
 
 struct Flight {
   Eigen::Vector3d rms_force = Eigen::Vector3d::Zero();  // per world axis, over the steady window
@@ -54,7 +54,7 @@ struct Flight {
 // 12 s hover at 100 Hz; at t = 3 s a force of 10 % of the weight (mostly horizontal) and a torque
 // worth 2 rad/s² about x. The window is t ∈ [5, 12] s.
 template <class Filter>
-Flight fly(Input input, unsigned seed) {
+Flight fly(FrontEndInput input, unsigned seed) {
   const auto veh = hexa();
   gust::DisturbanceEstimator<Filter, 6> est(veh);
   REQUIRE(est.configured());
@@ -76,7 +76,7 @@ Flight fly(Input input, unsigned seed) {
     sim.step(0.01);
     t += 0.01;
     gust::Status s;
-    if (input == Input::kWrench) {
+    if (input == FrontEndInput::kWrench) {
       gust::WrenchInput<double> u;
       u.thrust = sim.thrust;
       u.torque_B = sim.eta_prop;
@@ -84,7 +84,7 @@ Flight fly(Input input, unsigned seed) {
     } else {
       const double u = hover_u * sim.thrust / W;
       const Eigen::Vector3d eta = sim.eta_prop;
-      s = est.step_normalized(t, u, hover_u, sim.measure(), input == Input::kNormalized ? &eta : nullptr);
+      s = est.step_normalized(t, u, hover_u, sim.measure(), input == FrontEndInput::kNormalized ? &eta : nullptr);
     }
     REQUIRE((gust::is_ok(s) || s == gust::Status::kGated));
     if (k >= 500) {
@@ -104,9 +104,9 @@ Flight fly(Input input, unsigned seed) {
 template <class Filter>
 void inputs_b_and_c(const char* name) {
   const double W = hexa().weight();
-  const Flight b = fly<Filter>(Input::kWrench, 41);
-  const Flight c = fly<Filter>(Input::kNormalized, 41);
-  const Flight cu = fly<Filter>(Input::kNormalizedTorqueUnknown, 41);
+  const Flight b = fly<Filter>(FrontEndInput::kWrench, 41);
+  const Flight c = fly<Filter>(FrontEndInput::kNormalized, 41);
+  const Flight cu = fly<Filter>(FrontEndInput::kNormalizedTorqueUnknown, 41);
   INFO(name << ": RMS force error [% of W] (b) " << (100 * b.rms_force / W).transpose() << "; (c) "
             << (100 * c.rms_force / W).transpose() << "; (c) torque unknown " << (100 * cu.rms_force / W).transpose()
             << "; RMS torque error [rad/s^2] (b) " << b.rms_torque_accel.transpose() << ", (c) "

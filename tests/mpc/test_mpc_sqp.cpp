@@ -27,7 +27,7 @@ using gust::mpc::SqpMode;
 using gust::mpc::SqpOptions;
 using gust::mpc::SqpSolver;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNaNValue = std::numeric_limits<double>::quiet_NaN();
 
 MpcConfig<double> config_for(int NG) {
   auto cfg = MpcConfig<double>::hummingbird();
@@ -213,7 +213,7 @@ TEST_CASE("mpc sqp: fallbacks to the shifted previous solution, then to hover", 
   const auto in = gust_test::random_instance(rng, 1);
   gust_test::fill_data(in, cfg, data);
   // No previous solution: hover.
-  data.a_ext.x() = kNaN;
+  data.a_ext.x() = kNaNValue;
   CHECK(sqp.step(data, in.x0) == Status::kNanInput);
   CHECK(sqp.stats().fallback == FallbackKind::kHover);
   CHECK(sqp.first_input().isApprox(gust::Vec<double, 3>(9.81, 0, 0)));
@@ -223,7 +223,7 @@ TEST_CASE("mpc sqp: fallbacks to the shifted previous solution, then to hover", 
   const auto plan = sqp.solution().u;
   for (int age = 1; age <= 3; ++age) {
     sqp.shift(1.0, data.a_ext);
-    CHECK(sqp.step(data, gust::Vec<double, 9>::Constant(kNaN)) == Status::kNanInput);
+    CHECK(sqp.step(data, gust::Vec<double, 9>::Constant(kNaNValue)) == Status::kNanInput);
     CHECK(sqp.stats().fallback == FallbackKind::kShiftedPrevious);
     CHECK(sqp.first_input() == plan[static_cast<size_t>(age)]);
   }
@@ -246,7 +246,7 @@ TEST_CASE("mpc sqp: fallbacks to the shifted previous solution, then to hover", 
   REQUIRE(sqp.step(data, in.x0) == Status::kOk);
   for (int age = 1; age <= cfg.N; ++age) {
     sqp.shift(1.0, data.a_ext);
-    sqp.step(data, gust::Vec<double, 9>::Constant(kNaN));
+    sqp.step(data, gust::Vec<double, 9>::Constant(kNaNValue));
   }
   CHECK(sqp.stats().fallback == FallbackKind::kHover);
   // ... and a good call recovers.

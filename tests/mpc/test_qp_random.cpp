@@ -205,7 +205,7 @@ namespace {
 constexpr int kNx = NX, kNu = NU, kNg = NG;
 using gust::Status;
 using gust::mpc::QpAlgorithm;
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNanValue = std::numeric_limits<double>::quiet_NaN();
 
 Options options_for(QpAlgorithm a) {
   Options o;
@@ -271,13 +271,13 @@ TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[q
     Qp bad = qp;
     X bx0 = x0;
     switch (where) {
-      case 0: bad[1].Q(0, 1) = kNan; break;
+      case 0: bad[1].Q(0, 1) = kNanValue; break;
       case 1: bad[2].A(2, 0) = std::numeric_limits<double>::infinity(); break;
-      case 2: bad[0].r(1) = kNan; break;
-      case 3: bad[3].u_lb(0) = kNan; break;
-      case 4: bad[5].C(1, 2) = kNan; break;
-      case 5: bx0(1) = kNan; break;
-      case 6: bad[4].soft[0] = true, bad[4].z_ub(0) = kNan; break;
+      case 2: bad[0].r(1) = kNanValue; break;
+      case 3: bad[3].u_lb(0) = kNanValue; break;
+      case 4: bad[5].C(1, 2) = kNanValue; break;
+      case 5: bx0(1) = kNanValue; break;
+      case 6: bad[4].soft[0] = true, bad[4].z_ub(0) = kNanValue; break;
     }
     INFO("case " << where);
     CHECK(solver.solve(bad, bx0, sol) == Status::kNanInput);
@@ -295,9 +295,9 @@ TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Qp qp(3);
   X x0;
   make_instance(5, qp, x0);
-  qp[3].A(0, 0) = kNan;  // no dynamics after the last stage
-  qp[3].R(0, 0) = kNan;  // no input at stage N
-  qp[0].x_lb(0) = kNan;  // x_0 is a parameter
+  qp[3].A(0, 0) = kNanValue;  // no dynamics after the last stage
+  qp[3].R(0, 0) = kNanValue;  // no input at stage N
+  qp[0].x_lb(0) = kNanValue;  // x_0 is a parameter
   CHECK(solver.solve(qp, x0, sol) == Status::kOk);
 }
 
