@@ -501,12 +501,20 @@ TEST_CASE("PID large-error modifications: integration band and approach-speed ca
   const double dt = 0.01;
   pid.compute(input(V::Zero(), V::Zero(), &ref, dt), &sp);
   const auto& t = pid.terms();
-  // Only the axis within its band integrates.
-  CHECK_FALSE(t.integrated[0]);
+  // At rest, the axes beyond their band integrate the error clamped to it (issue 15: skipping
+  // them locked in a steady offset); the axis within its band integrates its error.
+  CHECK(t.integrated[0]);
   CHECK(t.integrated[1]);
-  CHECK_FALSE(t.integrated[2]);
-  CHECK(pid.integral().x() == 0.0);
+  CHECK(t.integrated[2]);
+  CHECK(pid.integral().x() == Approx(0.1 * dt));
   CHECK(pid.integral().y() == Approx(-0.05 * dt));
+  CHECK(pid.integral().z() == Approx(0.2 * dt));
+  // Closing in faster than k_p/k_d·band (a set-point step), the far axes do not integrate.
+  Pid closing(c);
+  closing.compute(input(V::Zero(), V(1.0, 0.0, 1.0), &ref, dt), &sp);
+  CHECK_FALSE(closing.terms().integrated[0]);
+  CHECK(closing.terms().integrated[1]);
+  CHECK_FALSE(closing.terms().integrated[2]);
   // The P term asks for at most the approach speed: k_p e_clamped = k_d v_max on x (and on z).
   CHECK(t.p.x() == Approx(c.kd.x() * c.max_approach_speed.x()));
   CHECK(t.p.z() == Approx(c.kd.z() * c.max_approach_speed.z()));

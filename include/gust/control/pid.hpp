@@ -9,6 +9,10 @@
 //   • conditional integration: while the setpoint is saturated, axis i does not integrate when
 //     its error would push the integral further in the direction the limit cut away
 //     (sign(e_p,i) = sign(a_des,i − a_achieved,i)).
+// Large errors (Config::integration_band) integrate the error clamped to the band, and not at
+// all while the vehicle closes in faster than the PD asks for at the band's edge: a steady
+// offset beyond the band (a wind above k_p·band·m, an integral charged before a release) is
+// still integrated away, while a set-point step, which closes in fast, does not charge it.
 // The output of a step uses the integral accumulated up to the previous step; the step's own
 // error is integrated afterwards (if allowed), so the decision uses this step's saturation.
 //
@@ -40,7 +44,7 @@ class PidPositionController final : public PositionController<Scalar> {
   /// Default tuning for the paper's 700 g quadrotor, from the simulator's step responses behind
   /// the PX4-style attitude loop (gust::sim, attitude P = 6.5/s): a critically damped PD pair at
   /// 3 rad/s horizontally (k_p = 9, k_d = 6), a stiffer vertical pair (k_p = 14, k_d = 6.5), an
-  /// integrator k_i = 2 that only runs within 0.1 m (0.2 m vertically) of the reference, and a
+  /// integrator k_i = 2 whose integrand is clamped to 0.1 m (0.2 m vertically), and a
   /// 1.5 m/s approach-speed cap on the P term. 1 m steps: x rises (10–90 %) in 1.14 s with 0.7 %
   /// overshoot, z in 0.73 s with 0.3 % (docs/control.md gives the command that measures this).
   struct Config {
@@ -54,10 +58,15 @@ class PidPositionController final : public PositionController<Scalar> {
     /// − v) asks for an approach speed of at most max_approach_speed_i (PX4's cascaded position →
     /// velocity form behaves the same). Small errors see eq. (1) unchanged; large steps stay in
     /// the linear range instead of riding the tilt limit, which is what makes them overdamped.
+    /// An axis with k_d,i = 0 has no velocity term whose approach speed the clamp could set (the
+    /// clamp would be 0 and remove the P action): there the cap is off.
     Vec3<Scalar> max_approach_speed = Vec3<Scalar>(Scalar(1.5), Scalar(1.5), Scalar(2.5));  ///< [m/s]
-    /// Conditional integration by error magnitude ("integral separation"): an axis integrates
-    /// only while |e_p,i| ≤ band_i [m]. Large set-point changes then do not charge the
-    /// integrator, so a stronger k_i no longer costs step-response overshoot.
+    /// Conditional integration by error magnitude ("integral separation"): within |e_p,i| ≤
+    /// band_i [m] an axis integrates e_p,i; beyond it, e_p,i clamped to ±band_i, and only while
+    /// the vehicle does not close in faster than (k_p,i/k_d,i)·band_i (the speed the PD asks for
+    /// at the band's edge). Large set-point changes then do not charge the integrator, so a
+    /// stronger k_i no longer costs step-response overshoot, and a steady offset beyond the
+    /// band is still removed.
     Vec3<Scalar> integration_band = Vec3<Scalar>(Scalar(0.1), Scalar(0.1), Scalar(0.2));  ///< [m]
     bool disturbance_feedforward = true;   ///< subtract f̂_ext/m when the estimate is valid
     bool acceleration_feedforward = true;  ///< add the reference acceleration a_ref
@@ -144,8 +153,9 @@ class PidPositionController final : public PositionController<Scalar> {
     // Finite inputs whose difference overflows are as unusable as NaN ones.
     if (!all_finite(t.e_p) || !all_finite(t.e_v)) return safe_hover(Status::kNanInput, out);
     for (int i = 0; i < 3; ++i) {
-      const Scalar lim = cfg_.kp(i) > Scalar(0) ? cfg_.max_approach_speed(i) * cfg_.kd(i) / cfg_.kp(i)
-                                                : std::numeric_limits<Scalar>::infinity();
+      const Scalar lim = cfg_.kp(i) > Scalar(0) && cfg_.kd(i) > Scalar(0)
+                             ? cfg_.max_approach_speed(i) * cfg_.kd(i) / cfg_.kp(i)
+                             : std::numeric_limits<Scalar>::infinity();
       t.p(i) = cfg_.kp(i) * clamp(t.e_p(i), -lim, lim);
     }
     t.d = cfg_.kd.cwiseProduct(t.e_v);
@@ -166,12 +176,19 @@ class PidPositionController final : public PositionController<Scalar> {
     for (int i = 0; i < 3; ++i) {
       t.integrated[i] = false;
       if (!dt_ok || in.dt == Scalar(0) || cfg_.ki(i) == Scalar(0)) continue;
-      if (std::abs(t.e_p(i)) > cfg_.integration_band(i)) continue;
+      const Scalar band = cfg_.integration_band(i);
+      if (std::abs(t.e_p(i)) > band) {
+        // Beyond the band: not while closing in faster than the PD's speed at the band's edge
+        // (d e_p/dt = e_v; with k_d = 0 there is no such speed and the clamped error is used).
+        const Scalar closing = t.e_p(i) > Scalar(0) ? -t.e_v(i) : t.e_v(i);
+        if (cfg_.kd(i) > Scalar(0) && closing > cfg_.kp(i) / cfg_.kd(i) * band) continue;
+      }
+      const Scalar e = clamp(t.e_p(i), -band, band);
       const Scalar cut = t.a_des(i) - t.a_achieved(i);  // demand the limits removed
       const Scalar tol = Scalar(1e-4) * (Scalar(1) + std::abs(t.a_des(i)));
-      if (saturated && std::abs(cut) > tol && (t.e_p(i) > Scalar(0)) == (cut > Scalar(0))) continue;
+      if (saturated && std::abs(cut) > tol && (e > Scalar(0)) == (cut > Scalar(0))) continue;
       const Scalar lim = cfg_.integral_limit(i) / cfg_.ki(i);
-      integral_(i) = clamp(integral_(i) + t.e_p(i) * in.dt, -lim, lim);
+      integral_(i) = clamp(integral_(i) + e * in.dt, -lim, lim);
       t.integrated[i] = true;
     }
     return status;
