@@ -141,13 +141,22 @@ class PathGuidance final : public ReferenceSource<Scalar> {
   const Config& config() const noexcept { return cfg_; }
 
   /// Sets a new path (1 … MaxWaypoints points; one point = hover there) and resets progress to
-  /// its start. Consecutive duplicate points are dropped. Returns kInvalidArgument (bad count)
-  /// or kNanInput (non-finite point) and leaves the previous path untouched on failure.
+  /// its start. A point closer to the previous kept one than merge_distance(previous) is dropped
+  /// (merged into it: such a segment has no usable direction), so points that all merge are a
+  /// hover at the first. Returns kInvalidArgument (bad count, or a path whose segment or total
+  /// length overflows) or kNanInput (non-finite point) and leaves the previous path untouched
+  /// on failure.
   Status set_path(const Vec3<Scalar>* waypoints, int count) noexcept {
     if (!configured_) return Status::kInvalidConfig;
     if (waypoints == nullptr || count < 1 || count > MaxWaypoints) return Status::kInvalidArgument;
     for (int i = 0; i < count; ++i)
       if (!all_finite(waypoints[i])) return Status::kNanInput;
+    Scalar total(0);  // squared lengths overflow before the lengths do: reject either
+    for (int i = 0; i + 1 < count; ++i) {
+      const Scalar d2 = (waypoints[i + 1] - waypoints[i]).squaredNorm();
+      total += std::sqrt(d2);
+      if (!is_finite(d2) || !is_finite(total)) return Status::kInvalidArgument;
+    }
     build_geometry(waypoints, count);
     build_profile();
     reset();
@@ -313,6 +322,14 @@ class PathGuidance final : public ReferenceSource<Scalar> {
     return std::min(s, length_);
   }
 
+  /// Distance below which a waypoint merges into the previous kept one `p`: at least
+  /// 2·kMinLength, so that a path of two or more kept points has a first line longer than
+  /// kMinLength (a corner cuts at most half a segment), and the rounding of p's coordinates.
+  static Scalar merge_distance(const Vec3<Scalar>& p) noexcept {
+    return std::max(Scalar(2) * kMinLength,
+                    Scalar(64) * std::numeric_limits<Scalar>::epsilon() * (Scalar(1) + p.cwiseAbs().maxCoeff()));
+  }
+
   int waypoint_count() const noexcept { return n_wp_; }
   int primitive_count() const noexcept { return n_prim_; }
 
@@ -340,14 +357,12 @@ class PathGuidance final : public ReferenceSource<Scalar> {
 
   // ---------------------------------------------------------------- geometry
   void build_geometry(const Vec3<Scalar>* in, int count) noexcept {
-    // Drop consecutive duplicates (they have no direction).
+    // Merge points into the previous kept one (they have no usable direction).
     n_wp_ = 0;
     for (int i = 0; i < count; ++i) {
       if (n_wp_ > 0) {
         const Vec3<Scalar>& last = wp_[static_cast<std::size_t>(n_wp_ - 1)];
-        const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon() *
-                           (Scalar(1) + last.cwiseAbs().maxCoeff());
-        if ((in[i] - last).norm() <= tol) continue;
+        if ((in[i] - last).norm() <= merge_distance(last)) continue;
       }
       wp_[static_cast<std::size_t>(n_wp_++)] = in[i];
     }
