@@ -44,11 +44,13 @@ TEST_CASE("mpc controller: bad inputs give a finite level hover and say why", "[
   in = loop.input(&ref);
   in.state.q_W_B.coeffs().setZero();
   CHECK(mpc.compute(in, &sp) == Status::kNanInput);
-  // A NaN force estimate is not used; the call succeeds and the status is reset.
+  // A NaN force estimate marked valid is reported as the PID reports it (issue 15: it used to
+  // be ignored silently); the next good call resets the status.
   in = loop.input(&ref);
   in.disturbance.force_W.y() = kNaN;
-  CHECK(mpc.compute(in, &sp) == Status::kOk);
+  CHECK(mpc.compute(in, &sp) == Status::kNanInput);
   CHECK(finite_setpoint(sp));
+  CHECK(mpc.compute(loop.input(&ref), &sp) == Status::kOk);
   CHECK(mpc.compute(in, nullptr) == Status::kInvalidArgument);
 }
 

@@ -196,6 +196,18 @@ class Validation {
     return *this;
   }
 
+  /// Every entry finite and in [lo, hi] (a physically meaningful range, so that a config that
+  /// validates can work: a weight of 1e300 overflows the first cost it enters).
+  template <typename Derived>
+  Validation& all_in_range(std::string_view field, const Eigen::MatrixBase<Derived>& m, double lo,
+                           double hi) noexcept {
+    for (Eigen::Index i = 0; i < m.size() && ok(); ++i) {
+      const double x = static_cast<double>(m.derived().coeff(i));
+      if (!(std::isfinite(x) && x >= lo && x <= hi)) fail_range_at(field, static_cast<int>(i), x, lo, hi);
+    }
+    return *this;
+  }
+
   /// Takes over the first failure of a nested config validated on its own.
   Validation& merge(const Validation& nested) noexcept {
     if (ok() && !nested.ok()) fail_nested(nested);
@@ -237,7 +249,10 @@ class Validation {
     add(")");
   }
   GUST_COLD void fail_range(std::string_view field, double v, double lo, double hi) noexcept {
-    begin_failure(field, -1);
+    fail_range_at(field, -1, v, lo, hi);
+  }
+  GUST_COLD void fail_range_at(std::string_view field, int index, double v, double lo, double hi) noexcept {
+    begin_failure(field, index);
     add("must be in [");
     number(lo);
     add(", ");

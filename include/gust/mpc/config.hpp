@@ -13,6 +13,10 @@
 
 namespace gust::mpc {
 
+/// Largest cost weight the validation accepts: squared errors of a few metres times this stay
+/// far from overflow (also in float) and within the QP's tolerances' reach.
+inline constexpr double kMaxWeight = 1e12;
+
 /// Soft constraint |e_x|, |e_y| ≤ e_max + ε, e = (I − t tᵀ)(p − p_ref) (paper §IV-D,
 /// "Soft-Constrained MPC"), each side's slack ε ≥ 0 penalised w_lin ε + w_quad ε².
 template <typename Scalar = double>
@@ -24,9 +28,9 @@ struct SoftConstraintConfig {
 
   Validation validate() const noexcept {
     Validation v("soft_constraint");
-    v.positive("e_max", static_cast<double>(e_max))
-        .non_negative("w_lin", static_cast<double>(w_lin))
-        .non_negative("w_quad", static_cast<double>(w_quad));
+    v.in_range("e_max", static_cast<double>(e_max), 1e-6, 1e3)
+        .in_range("w_lin", static_cast<double>(w_lin), 0.0, kMaxWeight)
+        .in_range("w_quad", static_cast<double>(w_quad), 0.0, kMaxWeight);
     v.require(!(w_lin == Scalar(0) && w_quad == Scalar(0)), "w_lin",
               "and w_quad must not both be 0 (the slack would be free)");
     return v;
@@ -66,11 +70,13 @@ struct MpcConfig {
   Validation validate() const noexcept {
     Validation v("mpc");
     v.require(N >= 1 && N <= 10000, "N", "must be in [1, 10000]");
-    v.positive("Ts", static_cast<double>(Ts)).positive("mass", static_cast<double>(mass));
+    v.in_range("Ts", static_cast<double>(Ts), 1e-4, 10.0).in_range("mass", static_cast<double>(mass), 1e-3, 1e4);
     v.merge(model.validate());
-    v.all_non_negative("q_pos", q_pos).all_non_negative("q_vel", q_vel);
-    v.all_non_negative("q_att", q_att).all_positive("r_u", r_u);
+    v.all_in_range("q_pos", q_pos, 0.0, kMaxWeight).all_in_range("q_vel", q_vel, 0.0, kMaxWeight);
+    v.all_in_range("q_att", q_att, 0.0, kMaxWeight);
+    v.all_in_range("r_u", r_u, 1e-9, kMaxWeight);  // > 0: the input Hessian must be PD
     v.positive("thrust_min", static_cast<double>(thrust_min));
+    v.in_range("thrust_max", static_cast<double>(thrust_max), 0.0, 1e3);  // 100 g
     v.less("thrust_min", static_cast<double>(thrust_min), "thrust_max",
            static_cast<double>(thrust_max));
     v.require(static_cast<double>(thrust_min) < kGravity && static_cast<double>(thrust_max) > kGravity,

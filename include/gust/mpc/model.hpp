@@ -61,11 +61,11 @@ struct ModelParams {
 
   Validation validate() const noexcept {
     Validation v("model");
-    v.positive("tau_roll", static_cast<double>(tau_roll))
-        .positive("k_roll", static_cast<double>(k_roll))
-        .positive("tau_pitch", static_cast<double>(tau_pitch))
-        .positive("k_pitch", static_cast<double>(k_pitch))
-        .non_negative("drag", static_cast<double>(drag));
+    v.in_range("tau_roll", static_cast<double>(tau_roll), 1e-3, 10.0)
+        .in_range("k_roll", static_cast<double>(k_roll), 1e-3, 100.0)
+        .in_range("tau_pitch", static_cast<double>(tau_pitch), 1e-3, 10.0)
+        .in_range("k_pitch", static_cast<double>(k_pitch), 1e-3, 100.0)
+        .in_range("drag", static_cast<double>(drag), 0.0, 100.0);
     return v;
   }
 };

@@ -32,11 +32,24 @@ struct MpcControllerConfig {
   SqpOptions<Scalar> sqp{};
   /// Use the disturbance force estimate in the prediction model (and the references).
   bool disturbance_feedforward = true;
+  /// Longest time between calls [s] (ControllerInput::dt, or the difference of the t's when dt
+  /// is 0). A longer, negative or non-finite one returns kInvalidDt, as the PID does; the
+  /// warm start and the fallback plan are then dropped (their age is unknown) and the call
+  /// solves from a cold start.
+  Scalar max_dt = Scalar(0.5);
+  /// The OCP sees every stage's reference position at most this far from the measured
+  /// position [m] (moved towards it along the line between them). A far set point (a 30 m
+  /// step, a reference kilometres away) then asks for what a 2 m step asks for, which the
+  /// input bounds can deliver without trading altitude for tilt, and the QP's data stay of the
+  /// size the tolerances are made for; references within the radius are unchanged.
+  Scalar max_position_error = Scalar(2);
 
   Validation validate() const noexcept {
     Validation v("mpc_controller");
     v.merge(ocp.validate());
     v.merge(sqp.validate());
+    v.in_range("max_dt", static_cast<double>(max_dt), 1e-4, 1e3);
+    v.in_range("max_position_error", static_cast<double>(max_position_error), 1e-2, 1e4);
     return v;
   }
 };
@@ -57,7 +70,7 @@ class MpcController final : public PositionController<Scalar> {
   /// Never throws. When validate(cfg) fails, configured() is false, validation() says why and
   /// every compute() returns kInvalidConfig with a level-hover setpoint.
   explicit MpcController(const Config& cfg = default_config()) noexcept
-      : cfg_(cfg), solver_(cfg.ocp, cfg.sqp), data_(solver_.horizon()) {}
+      : cfg_(cfg), own_ok_(cfg.validate().ok()), solver_(cfg.ocp, cfg.sqp), data_(solver_.horizon()) {}
 
   /// The default configuration of this variant (`ocp.soft.enabled` set for NG = 2).
   static Config default_config() noexcept {
@@ -70,13 +83,15 @@ class MpcController final : public PositionController<Scalar> {
   static Validation validate(const Config& cfg) noexcept {
     Validation v("mpc_controller");
     v.merge(Solver::validate(cfg.ocp, cfg.sqp));
+    if (v.ok()) v = cfg.validate();
     return v;
   }
-  bool configured() const noexcept { return solver_.configured(); }
+  bool configured() const noexcept { return solver_.configured() && own_ok_; }
   /// Why the controller is not configured (recomputed; ok() when it is).
   Validation validation() const noexcept {
     Validation v("mpc_controller");
     v.merge(solver_.validation());
+    if (v.ok()) v = cfg_.validate();
     return v;
   }
 
@@ -136,10 +151,23 @@ class MpcController final : public PositionController<Scalar> {
     out->yaw_rate = Scalar(0);
   }
 
+  // Moves p_ref towards p to within max_position_error (Config::max_position_error).
+  void limit_distance(const Vec3<Scalar>& p, Vec3<Scalar>* p_ref) const noexcept {
+    const Vec3<Scalar> e = *p_ref - p;
+    const Scalar r = cfg_.max_position_error;
+    const Scalar n2 = e.squaredNorm();
+    if (!(n2 > r * r)) return;  // within the radius (or NaN, which the data check reports)
+    // The norm without overflow: e's largest entry factored out.
+    const Scalar m = e.cwiseAbs().maxCoeff();
+    const Scalar n = m * (e / m).norm();
+    *p_ref = p + e * (r / n);
+  }
+
   Status run(const ControllerInput<Scalar>& in, AttitudeThrustSetpoint<Scalar>* out) noexcept {
     Solver& solver = solver_;
     auto& data = data_;
-    const auto& s = in.state;    if (in.reference == nullptr) {
+    const auto& s = in.state;
+    if (in.reference == nullptr) {
       hover(Scalar(0), out);
       return Status::kInvalidArgument;
     }
@@ -155,23 +183,33 @@ class MpcController final : public PositionController<Scalar> {
     seg(x0, state_idx::vel) = s.v_W;
     seg(x0, state_idx::att) = euler_from_quaternion(s.q_W_B);
     const auto& ocp = cfg_.ocp;
+    const auto& d = in.disturbance;
+    const bool use_force = cfg_.disturbance_feedforward && d.valid;
+    if (use_force && !d.force_W.allFinite()) {  // a valid estimate that is not one (as the PID)
+      hover(ref0.yaw, out);
+      return Status::kNanInput;
+    }
+    // The time since the last call: dt, or the difference of the timestamps when dt is 0.
+    Scalar dt = in.dt;
+    if (dt == Scalar(0) && has_t_) dt = in.t - last_t_;
+    const bool dt_ok = std::isfinite(dt) && dt >= Scalar(0) && dt <= cfg_.max_dt;
+    if (!dt_ok) solver.reset();  // a plan of unknown age is neither a warm start nor a fallback
     // Warm start: advance by the time since the last call; unwrap the yaw onto the iterate's.
     if (solver.initialized()) {
-      Scalar dt = in.dt;
-      if (!(dt > Scalar(0)) && has_t_) dt = in.t - last_t_;
-      if (std::isfinite(dt) && dt > Scalar(0)) solver.shift(dt / ocp.Ts, data.a_ext);
+      if (dt > Scalar(0)) solver.shift(dt / ocp.Ts, data.a_ext);
       const Scalar psi_prev = solver.solution().x[0](state_idx::kYaw);
       x0(state_idx::kYaw) = psi_prev + wrap_pi(x0(state_idx::kYaw) - psi_prev);
     }
     last_t_ = in.t;
-    has_t_ = true;
-    const auto& d = in.disturbance;
-    const bool use_force = cfg_.disturbance_feedforward && d.valid && d.force_W.allFinite();
+    has_t_ = std::isfinite(in.t);
     data.a_ext = use_force ? Vec3<Scalar>(d.force_W / ocp.mass) : Vec3<Scalar>::Zero();
     const Scalar psi = x0(state_idx::kYaw);
-    for (int k = 0; k <= ocp.N; ++k)
-      data.set_stage(k, k == 0 ? ref0 : in.reference->reference_at(Scalar(k) * ocp.Ts), psi, ocp);
-    const Status status = solver.step(data, x0);
+    for (int k = 0; k <= ocp.N; ++k) {
+      PositionReference<Scalar> r = k == 0 ? ref0 : in.reference->reference_at(Scalar(k) * ocp.Ts);
+      limit_distance(s.p_W, &r.p_W);
+      data.set_stage(k, r, psi, ocp);
+    }
+    const Status status = worst(solver.step(data, x0), dt_ok ? Status::kOk : Status::kInvalidDt);
     const auto& st = solver.stats();
     stats_.iterations = static_cast<std::uint32_t>(st.iterations);
     stats_.kkt_residual = static_cast<double>(st.kkt());
@@ -187,6 +225,7 @@ class MpcController final : public PositionController<Scalar> {
   }
 
   Config cfg_;
+  bool own_ok_;  // the controller's own fields (the solver checks the OCP and the options)
   Solver solver_;
   OcpData<Scalar, NG> data_;
   ControllerStats stats_{};

@@ -62,16 +62,16 @@ struct SqpOptions {
 
   Validation validate() const noexcept {
     Validation v("sqp_options");
-    v.require(max_iter >= 1, "max_iter", "must be >= 1")
-        .positive("tol_stat", static_cast<double>(tol_stat))
-        .positive("tol_eq", static_cast<double>(tol_eq))
-        .positive("tol_ineq", static_cast<double>(tol_ineq))
-        .positive("tol_comp", static_cast<double>(tol_comp))
+    v.require(max_iter >= 1 && max_iter <= 100000, "max_iter", "must be in [1, 100000]")
+        .in_range("tol_stat", static_cast<double>(tol_stat), 1e-300, 1.0)
+        .in_range("tol_eq", static_cast<double>(tol_eq), 1e-300, 1.0)
+        .in_range("tol_ineq", static_cast<double>(tol_ineq), 1e-300, 1.0)
+        .in_range("tol_comp", static_cast<double>(tol_comp), 1e-300, 1.0)
         .in_range("armijo", static_cast<double>(armijo), 1e-12, 0.5)
         .in_range("backtrack", static_cast<double>(backtrack), 0.05, 0.95)
-        .require(max_line_search >= 1, "max_line_search", "must be >= 1")
+        .require(max_line_search >= 1 && max_line_search <= 1000, "max_line_search", "must be in [1, 1000]")
         .in_range("merit_margin", static_cast<double>(merit_margin), 1.0, 1e6);
-    v.positive("full_sqp_qp_tol", static_cast<double>(full_sqp_qp_tol));
+    v.in_range("full_sqp_qp_tol", static_cast<double>(full_sqp_qp_tol), 1e-300, 1.0);
     v.merge(qp.validate());
     return v;
   }

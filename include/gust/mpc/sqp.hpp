@@ -145,13 +145,14 @@ class SqpSolver {
     initialized_ = all_finite_iterate();
   }
 
-  /// Advances the warm start by `stages` ∈ [0, 1] shooting intervals (dt / Ts for a controller
-  /// running faster than 1/Ts) by linear interpolation along the previous solution; the state
-  /// past the horizon is the RK4 prediction with the last input.
+  /// Advances the warm start by `stages` shooting intervals (dt / Ts for a controller running
+  /// faster than 1/Ts; at most 1 is interpolated) by linear interpolation along the previous
+  /// solution; the state past the horizon is the RK4 prediction with the last input. The
+  /// fallback plan ages by all of `stages`: a plan older than its horizon is never replayed.
   void shift(Scalar stages, const Vec3<Scalar>& a_ext) noexcept {
     if (!(stages > Scalar(0)) || !configured()) return;
     const Scalar s = std::min(stages, Scalar(1));
-    plan_age_ += s;
+    plan_age_ = std::min(plan_age_ + stages, Scalar(n_));  // bounded: it is cast to int
     if (!initialized_) return;
     const VecX x_end = model_.step(sol_.x[idx(n_)], sol_.u[idx(n_ - 1)], a_ext);
     interpolate(sol_.x, s, x_end);

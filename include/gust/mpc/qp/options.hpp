@@ -70,16 +70,18 @@ struct QpOptions {
 
   Validation validate() const noexcept {
     Validation v("qp_options");
-    v.positive("tol_stat", static_cast<double>(tol_stat))
-        .positive("tol_eq", static_cast<double>(tol_eq))
-        .positive("tol_ineq", static_cast<double>(tol_ineq))
-        .positive("tol_comp", static_cast<double>(tol_comp))
-        .require(max_iter_active_set >= 1, "max_iter_active_set", "must be >= 1")
-        .require(max_iter_alm >= 1, "max_iter_alm", "must be >= 1")
-        .require(max_iter_ipm >= 1, "max_iter_ipm", "must be >= 1")
-        .require(max_refinement >= -1, "max_refinement", "must be >= -1")
-        .positive("alm_rho", static_cast<double>(alm_rho))
-        .positive("ipm_mu0", static_cast<double>(ipm_mu0))
+    // Iteration limits bound the time of a call: above 1e5 a solve is no longer real time.
+    v.in_range("tol_stat", static_cast<double>(tol_stat), 1e-300, 1.0)
+        .in_range("tol_eq", static_cast<double>(tol_eq), 1e-300, 1.0)
+        .in_range("tol_ineq", static_cast<double>(tol_ineq), 1e-300, 1.0)
+        .in_range("tol_comp", static_cast<double>(tol_comp), 1e-300, 1.0)
+        .require(max_iter_active_set >= 1 && max_iter_active_set <= 100000, "max_iter_active_set",
+                 "must be in [1, 100000]")
+        .require(max_iter_alm >= 1 && max_iter_alm <= 100000, "max_iter_alm", "must be in [1, 100000]")
+        .require(max_iter_ipm >= 1 && max_iter_ipm <= 100000, "max_iter_ipm", "must be in [1, 100000]")
+        .require(max_refinement >= -1 && max_refinement <= 100, "max_refinement", "must be in [-1, 100]")
+        .in_range("alm_rho", static_cast<double>(alm_rho), 1e-300, 1e16)
+        .in_range("ipm_mu0", static_cast<double>(ipm_mu0), 1e-300, 1e12)
         .in_range("ipm_tau", static_cast<double>(ipm_tau), 0.5, 0.999999);
     return v;
   }

@@ -5,7 +5,8 @@
 //                 method: the Riccati factorization of the warm-started working set);
 //   solve(x0)     the feedback phase: forward sweep from x0 plus working-set corrections.
 // Failures return a status (kNanInput, kInfeasible, kMaxIter, kNotPositiveDefinite,
-// kQpFailure, kInvalidArgument) and leave a finite solution; the next prepare() starts over.
+// kQpFailure, kInvalidArgument) and leave a finite solution whose inputs are within their
+// bounds; the next prepare() starts over.
 // A solver built from invalid dims or options never throws: configured() is false,
 // validation() says why and prepare()/solve() return kInvalidConfig.
 #pragma once
@@ -174,6 +175,13 @@ class OcpQpSolver {
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
     }
+    // A point from a run that stopped early (iteration limit, failure) may violate the input
+    // box by far (a Newton point of the penalised problem): its inputs are projected onto it,
+    // so whatever a caller applies is within bounds. A kOk point meets them to tol_ineq.
+    if (status != Status::kOk) {
+      project_inputs(qp, sol);
+      if (opt_.compute_residuals) kkt_.evaluate(qp, x0, sol);
+    }
     sol.stats.status = status;
     has_guess_ = false;
     return status;
@@ -199,6 +207,15 @@ class OcpQpSolver {
   }
 
  private:
+  void project_inputs(const Problem& qp, Solution& sol) const noexcept {
+    for (int k = 0; k < n_; ++k) {
+      auto& u = sol.u[static_cast<std::size_t>(k)];
+      const auto& st = qp[k];
+      for (int i = 0; i < NU; ++i)
+        u(i) = std::min(std::max(u(i), st.u_lb(i)), st.u_ub(i));  // bounds are never NaN (check_problem)
+    }
+  }
+
   Status interior_point(const Problem& qp, const VecX& x0, Solution& sol) noexcept {
     const Solution* guess = (has_guess_ && opt_.warm_start) ? &guess_ : nullptr;
     Status status = ipm_.solve(qp, x0, sol, guess);
