@@ -19,6 +19,14 @@
 // the filter's Scalar (a float keeps 10 ms only up to ≈ 36 h of uptime), kept relative to the
 // time of the last (re-)initialisation. Hot path: no heap allocation, no exceptions; every call
 // returns a gust::Status.
+//
+// Clock faults and their recovery: a timestamp that is not finite, not after the last accepted
+// one, or more than max_time_jump after it is rejected (kInvalidDt, kHealthClockFault) with
+// nothing changed, so one wrong timestamp costs one sample and the next good one continues.
+// Rejected samples that agree among themselves (clock_recovery_count of them in a row,
+// increasing and at most max_gap apart) mean the clock really jumped: the filter
+// re-initialises in the new time base (kFallback). Every rejected call counts as a failed
+// step, so a clock that stays broken reaches kFault after fault_after of them.
 #pragma once
 
 #include <cmath>
@@ -149,7 +157,7 @@ class DisturbanceEstimator {
     have_input_ = false;
     pv_valid_ = false;
     failures_ = 0;
-    out_of_order_ = 0;
+    clock_faults_ = 0;
     reasons_ = 0;
     health_ = EstimatorHealth::kUninitialized;
     last_ = Status::kNotInitialized;
@@ -189,15 +197,21 @@ class DisturbanceEstimator {
 
   Status step_impl(double t, const WrenchInput<Scalar>* input, const Measurement& z) noexcept {
     if (!configured_) return Status::kInvalidConfig;
-    if (!std::isfinite(t)) return fail(Status::kInvalidDt);
-    if (!filter_.initialized()) return start(t, input, z, Status::kOk);
-    const double dt = (t - t0_) - t_prev_;
-    if (!(dt > 0.0)) {  // repeated or out-of-order timestamp
+    if (!std::isfinite(t)) {
       reasons_ |= kHealthClockFault;
-      if (++out_of_order_ >= cfg_.clock_recovery_count) return start(t, input, z, Status::kFallback);
       return fail(Status::kInvalidDt);
     }
-    out_of_order_ = 0;
+    if (!filter_.initialized()) return start(t, input, z, Status::kOk);
+    const double dt = (t - t0_) - t_prev_;
+    if (!(dt > 0.0) || dt > static_cast<double>(cfg_.max_time_jump)) {  // a clock fault
+      reasons_ |= kHealthClockFault;
+      const bool agrees = clock_faults_ > 0 && t > t_fault_ && t - t_fault_ <= static_cast<double>(cfg_.max_gap);
+      clock_faults_ = agrees ? clock_faults_ + 1 : 1;
+      t_fault_ = t;
+      if (clock_faults_ >= cfg_.clock_recovery_count) return start(t, input, z, Status::kFallback);
+      return fail(Status::kInvalidDt);
+    }
+    clock_faults_ = 0;
     if (dt > static_cast<double>(cfg_.max_gap) ||
         dt > static_cast<double>(cfg_.max_step) * static_cast<double>(cfg_.max_substeps)) {
       reasons_ |= kHealthGap;
@@ -272,7 +286,7 @@ class DisturbanceEstimator {
     pv_valid_ = false;
     t0_ = t;
     t_prev_ = 0.0;
-    out_of_order_ = 0;
+    clock_faults_ = 0;
     failures_ = 0;
     have_input_ = false;
     take_input(input);
@@ -346,7 +360,8 @@ class DisturbanceEstimator {
   bool have_input_ = false;
   bool torque_known_ = true;
   int failures_ = 0;
-  int out_of_order_ = 0;
+  int clock_faults_ = 0;   // consecutive rejected timestamps that agree among themselves
+  double t_fault_ = 0.0;   // the last rejected timestamp (absolute)
   std::uint32_t reasons_ = 0;
   EstimatorHealth health_ = EstimatorHealth::kUninitialized;
   Status last_ = Status::kNotInitialized;

@@ -20,8 +20,13 @@ struct DisturbanceEstimatorConfig {
   /// A measurement gap longer than this re-initialises the filter from the measurement: the
   /// disturbance may have changed arbitrarily during an outage.
   Scalar max_gap = Scalar(0.5);
-  /// After this many consecutive samples older than the last one, the clock is taken to have
-  /// jumped back (or the previous sample's time was wrong): the filter re-initialises there.
+  /// A sample more than this after the last accepted one [s] is taken as a clock fault, not an
+  /// outage: it is rejected (kInvalidDt) and the filter keeps its time base, so that one wrong
+  /// timestamp costs one sample.
+  Scalar max_time_jump = Scalar(10);
+  /// After this many consecutive rejected samples that agree among themselves (increasing, at
+  /// most max_gap apart), the clock is taken to have jumped (back, or beyond max_time_jump)
+  /// for good: the filter re-initialises in the new time base (kFallback).
   int clock_recovery_count = 10;
   /// An invalid input (NaN commands, a voltage outside the accepted band) is replaced by the
   /// last valid one for at most this long [s]; after that the prediction is skipped.
@@ -54,6 +59,8 @@ struct DisturbanceEstimatorConfig {
     v.in_range("max_step", static_cast<double>(max_step), 1e-4, 1.0);
     v.require(max_substeps >= 1 && max_substeps <= 10000, "max_substeps", "must be in [1, 10000]");
     v.in_range("max_gap", static_cast<double>(max_gap), 1e-3, 1e3);
+    v.in_range("max_time_jump", static_cast<double>(max_time_jump), 1e-3, 1e6);
+    v.less("max_gap", static_cast<double>(max_gap), "max_time_jump", static_cast<double>(max_time_jump));
     v.require(clock_recovery_count >= 1 && clock_recovery_count <= 100000, "clock_recovery_count",
               "must be in [1, 100000]");
     v.in_range("input_hold", static_cast<double>(input_hold), 0.0, 10.0);

@@ -33,12 +33,15 @@ class FilterCore {
   using Covariance = typename Traits::Covariance;
   using Config = ConfigT;
 
-  /// Sets the state and covariance (symmetrised; must be finite and positive definite).
+  /// Sets the state and covariance (symmetrised, variances capped as after every prediction;
+  /// must be finite and positive definite). Without the caps a finite but huge P0 (DBL_MAX·I)
+  /// overflowed the first update's innovation covariance and froze the filter.
   Status initialize(const State& x0, const Covariance& P0) noexcept {
     if (!configured_) return Status::kInvalidConfig;
     if (!x0.allFinite() || !P0.allFinite()) return Status::kNanInput;
     Covariance P = P0;
     symmetrize(P);
+    apply_variance_cap(P, config_.variance_cap);
     if (!positive_definite(P)) return Status::kNotPositiveDefinite;
     x_ = x0;
     P_[cur_] = P;
