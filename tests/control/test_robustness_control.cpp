@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "gust/control/guidance.hpp"
 #include "gust/control/pid.hpp"
@@ -142,4 +143,31 @@ TEST_CASE("robustness: guidance rejects a path whose lengths overflow", "[contro
   CHECK((g.reference_at(0.0).p_W - V(1, 2, 3)).norm() < 1e-12);
   // A long but representable path is fine.
   CHECK(g.set_path({V(0, 0, 0), V(1e8, 0, 0)}) == gust::Status::kOk);
+}
+
+TEST_CASE("robustness: control configs are bounded to their physical range", "[control][config][robust]") {
+  // Issue 15 item 18: values that validated but could never work (gains of 1e300, a 1e30 m/s
+  // path speed, a 1e300 kg vehicle) are rejected, naming the field and its range.
+  auto has = [](const gust::Validation& v, const char* text) {
+    INFO(v.message());
+    return !v.ok() && std::string(v.message()).find(text) != std::string::npos;
+  };
+  Pid::Config p;
+  p.kp.x() = 1e300;
+  CHECK(has(p.validate(), "pid.kp[0] must be in [0, 1e+06]"));
+  p = Pid::Config{};
+  p.ki.z() = 1e300;
+  CHECK(has(p.validate(), "pid.ki[2] must be in ["));
+  p = Pid::Config{};
+  p.setpoint.mass = 1e300;
+  CHECK(has(p.validate(), "setpoint.mass must be in ["));
+  p = Pid::Config{};
+  p.setpoint.max_thrust = 1e300;
+  CHECK(has(p.validate(), "setpoint.max_thrust must be in ["));
+  gust::PathGuidance<double, 4>::Config g;
+  g.speed = 1e30;
+  CHECK(has(g.validate(), "guidance.speed must be in ["));
+  g = {};
+  g.corner_radius = 1e300;
+  CHECK(has(g.validate(), "guidance.corner_radius must be in ["));
 }

@@ -83,11 +83,11 @@ class AccelerationToAttitude {
 
     Validation validate() const {
       Validation v("setpoint");
-      v.positive("mass", static_cast<double>(mass));
+      v.in_range("mass", static_cast<double>(mass), 1e-3, 1e4);  // [kg]
       // 85°: tan() stays moderate and the heading construction well conditioned.
       v.in_range("max_tilt", static_cast<double>(max_tilt), 1e-3, 85.0 * EIGEN_PI / 180.0);
       v.non_negative("min_thrust", static_cast<double>(min_thrust));
-      v.finite("max_thrust", static_cast<double>(max_thrust));
+      v.in_range("max_thrust", static_cast<double>(max_thrust), 0.0, 1e6);  // [N]
       const double hover = static_cast<double>(mass) * kGravity;
       v.require(static_cast<double>(min_thrust) < hover, "min_thrust", "must be < mass * g (hover)");
       v.require(static_cast<double>(max_thrust) > hover, "max_thrust", "must be > mass * g (hover)");

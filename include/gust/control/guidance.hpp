@@ -114,16 +114,17 @@ class PathGuidance final : public ReferenceSource<Scalar> {
 
     Validation validate() const {
       Validation v("guidance");
-      v.positive("speed", static_cast<double>(speed));
-      v.positive("max_acceleration", static_cast<double>(max_acceleration));
-      v.positive("max_lateral_acceleration", static_cast<double>(max_lateral_acceleration));
-      v.non_negative("corner_radius", static_cast<double>(corner_radius));
-      v.positive("max_corner_speed_jump", static_cast<double>(max_corner_speed_jump));
-      v.positive("min_speed", static_cast<double>(min_speed));
+      // Upper bounds far beyond any multirotor, so that a typo (1e30) is caught, not flown.
+      v.in_range("speed", static_cast<double>(speed), 1e-6, 1e3);
+      v.in_range("max_acceleration", static_cast<double>(max_acceleration), 1e-6, 1e3);
+      v.in_range("max_lateral_acceleration", static_cast<double>(max_lateral_acceleration), 1e-6, 1e3);
+      v.in_range("corner_radius", static_cast<double>(corner_radius), 0.0, 1e6);
+      v.in_range("max_corner_speed_jump", static_cast<double>(max_corner_speed_jump), 1e-6, 1e3);
+      v.in_range("min_speed", static_cast<double>(min_speed), 1e-6, 1e3);
       v.require(!(min_speed > speed), "min_speed", "must be <= speed");
-      v.positive("arrival_gain", static_cast<double>(arrival_gain));
-      v.non_negative("arrival_distance", static_cast<double>(arrival_distance));
-      v.positive("search_window", static_cast<double>(search_window));
+      v.in_range("arrival_gain", static_cast<double>(arrival_gain), 1e-6, 1e3);
+      v.in_range("arrival_distance", static_cast<double>(arrival_distance), 0.0, 1e6);
+      v.in_range("search_window", static_cast<double>(search_window), 1e-6, 1e6);
       v.finite("yaw", static_cast<double>(yaw));
       return v;
     }

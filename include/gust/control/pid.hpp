@@ -75,13 +75,15 @@ class PidPositionController final : public PositionController<Scalar> {
 
     Validation validate() const {
       Validation v("pid");
-      v.all_non_negative("kp", kp);
-      v.all_non_negative("kd", kd);
-      v.all_non_negative("ki", ki);
-      v.all_non_negative("integral_limit", integral_limit);
+      // Gains of 1e6 are already far beyond any attitude loop's bandwidth; the band and the
+      // approach cap may be ∞ (eq. (1) exactly), so they have no upper bound.
+      v.all_in_range("kp", kp, 0.0, 1e6);
+      v.all_in_range("kd", kd, 0.0, 1e6);
+      v.all_in_range("ki", ki, 0.0, 1e6);
+      v.all_in_range("integral_limit", integral_limit, 0.0, 1e4);
       v.require((integration_band.array() > Scalar(0)).all(), "integration_band", "must be > 0");
       v.require((max_approach_speed.array() > Scalar(0)).all(), "max_approach_speed", "must be > 0");
-      v.positive("max_dt", static_cast<double>(max_dt));
+      v.in_range("max_dt", static_cast<double>(max_dt), 1e-6, 10.0);
       v.merge(setpoint.validate());
       return v;
     }
