@@ -1,5 +1,5 @@
 // The one check of a rigid body's mass properties, shared by VehicleParams and RigidBody:
-// positive mass, and an inertia tensor that is finite, symmetric, positive definite and
+// a mass in (0, 1e4] kg, and an inertia tensor that is bounded, symmetric, positive definite and
 // physically realisable (its principal moments satisfy the triangle inequality
 // J_1 + J_2 ≥ J_3, which every mass distribution does).
 #pragma once
@@ -15,8 +15,9 @@ namespace gust {
 
 template <typename Scalar>
 void validate_mass_properties(Validation& v, Scalar mass, const Mat3<Scalar>& inertia) {
-  v.positive("mass", static_cast<double>(mass));
-  v.all_finite("inertia", inertia);
+  // Upper bounds far beyond any multirotor (a typo of 1e300 must not validate): 10 t, 1e4 kg·m².
+  v.positive("mass", static_cast<double>(mass)).in_range("mass", static_cast<double>(mass), 1e-4, 1e4);
+  v.all_finite("inertia", inertia).all_in_range("inertia", inertia, -1e4, 1e4);
   if (!v) return;
   const Scalar scale = inertia.cwiseAbs().maxCoeff();
   v.require((inertia - inertia.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-9) * scale, "inertia",

@@ -90,7 +90,7 @@ struct VehicleParams {
   Validation validate() const {
     Validation v("vehicle");
     validate_mass_properties(v, mass, inertia);
-    v.all_finite("rotor_position_B", rotor_position_B);
+    v.all_finite("rotor_position_B", rotor_position_B).all_in_range("rotor_position_B", rotor_position_B, -100.0, 100.0);
     if (!v) return v;
     for (int i = 0; i < NumRotors && v.ok(); ++i) {
       for (int j = i + 1; j < NumRotors && v.ok(); ++j) {
