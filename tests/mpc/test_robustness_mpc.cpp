@@ -172,6 +172,26 @@ TEST_CASE("robustness: MPC flies towards references kilometres away", "[mpc][con
   }
 }
 
+TEST_CASE("robustness: the SQP's input-bounds-only QP never reports infeasible", "[mpc][sqp][robust]") {
+  // Issue 15 item 11: with the data of a reference 1e8 m away (no controller to limit it) the
+  // interior point method took its rounding for primal infeasibility. Such a QP is feasible
+  // whatever its data; the solver now reports the iteration limit and the SQP its fallback.
+  const auto cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  for (double d : {1e5, 1e8}) {
+    gust::mpc::SqpSolver<double, 0> sqp(cfg);
+    gust::mpc::OcpData<double, 0> data(cfg.N);
+    LineReference<double> ref;
+    ref.p0 = Eigen::Vector3d(d, 0, 1);
+    for (int k = 0; k <= cfg.N; ++k) data.set_stage(k, ref.reference_at(k * cfg.Ts), 0.0, cfg);
+    gust::Vec<double, 9> x0 = gust::Vec<double, 9>::Zero();
+    x0(2) = 1.0;
+    sqp.step(data, x0);
+    INFO("distance " << d << ": qp " << gust::to_string(sqp.stats().qp_status));
+    CHECK(sqp.stats().qp_status != Status::kInfeasible);
+    CHECK(sqp.first_input().allFinite());
+  }
+}
+
 TEST_CASE("robustness: a QP stopped at its iteration limit returns inputs within their bounds", "[qp][robust]") {
   // Issue 15 item 15: the last Newton point of the active-set method was returned as it was
   // (u0 = -266 for bounds [-1, 1]).

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <limits>
 
 #include "gust/core/status.hpp"
 #include "gust/core/validate.hpp"
@@ -175,6 +176,10 @@ class OcpQpSolver {
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
     }
+    // Only hard input bounds (lb <= ub, checked) and the dynamics: feasible whatever the data,
+    // so an interior point "infeasible" verdict is the rounding of huge data (a reference 1e8 m
+    // away) and is reported as the iteration limit it is. Checked on this failure path only.
+    if (status == Status::kInfeasible && always_feasible(qp)) status = Status::kMaxIter;
     // A point from a run that stopped early (iteration limit, failure) may violate the input
     // box by far (a Newton point of the penalised problem): its inputs are projected onto it,
     // so whatever a caller applies is within bounds. A kOk point meets them to tol_ineq.
@@ -207,6 +212,18 @@ class OcpQpSolver {
   }
 
  private:
+  // True when no state bound and no hard row is finite: every input in the box is feasible.
+  bool always_feasible(const Problem& qp) const noexcept {
+    constexpr Scalar inf = std::numeric_limits<Scalar>::infinity();
+    for (int k = 0; k <= n_; ++k) {
+      const auto& st = qp[k];
+      if ((st.x_lb.array() > -inf).any() || (st.x_ub.array() < inf).any()) return false;
+      for (int j = 0; j < NG; ++j)
+        if (!st.soft[static_cast<std::size_t>(j)] && (st.g_lb(j) > -inf || st.g_ub(j) < inf)) return false;
+    }
+    return true;
+  }
+
   void project_inputs(const Problem& qp, Solution& sol) const noexcept {
     for (int k = 0; k < n_; ++k) {
       auto& u = sol.u[static_cast<std::size_t>(k)];
