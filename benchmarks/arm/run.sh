@@ -5,7 +5,11 @@
 # with the plugin and prints, per measured call, calls / mean / min / max guest instructions (the
 # marker overhead, id 0, subtracted) and issue 13's bars. Not a test, not part of CI.
 #
-#   benchmarks/arm/run.sh [--arch armv7|aarch64|both] [--mpc-calls N]
+#   benchmarks/arm/run.sh [--arch armv7|aarch64|both] [--mpc-calls N] [--profile NAME]...
+#
+# --profile NAME (a call name of the table, e.g. ekf_double, rti_plain_feedback; repeatable) then
+# reruns each arch with the plugin's profile=ID and prints where that call's instructions go, per
+# symbol (block-granular, demangled, names cut at 120 characters), top 25.
 #
 # Outputs under build/arm/: the binaries, <arch>.out (the program's stdout), <arch>.insn (the
 # plugin's report). Packages: apt-get installs qemu-user and the cross compilers when missing.
@@ -16,11 +20,13 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 out=$root/build/arm
 arch=both
 mpc_calls=400
+profiles=()
 while [ $# -gt 0 ]; do
   case $1 in
     --arch) arch=$2; shift 2 ;;
     --mpc-calls) mpc_calls=$2; shift 2 ;;
-    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
+    --profile) profiles+=("$2"); shift 2 ;;
+    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -81,31 +87,46 @@ table() {  # $1 = arch: the plugin's report joined with the program's id names, 
     $1 == "gust-insn" && $2 ~ /^id=/ {
       for (i = 2; i <= NF; ++i) { split($i, kv, "="); v[kv[1]] = kv[2] }
       id = v["id"]; calls[id] = v["calls"]; mean[id] = v["mean"]; mn[id] = v["min"]; mx[id] = v["max"]
+      med[id] = v["median"]; p99[id] = v["p99"]
       bad[id] = ($0 ~ /UNMATCHED/); ids[++n] = id
     }
     END {
       o = mean[0] + 0
-      printf "   %-20s %6s %11s %10s %10s\n", "call", "calls", "mean", "min", "max"
+      printf "   %-20s %6s %11s %10s %10s %10s %10s\n", "call", "calls", "mean", "median", "p99", "min", "max"
       for (j = 1; j <= n; ++j) {
         id = ids[j]; if (id == 0) continue
-        m[name[id]] = mean[id] - o
-        printf "   %-20s %6d %11.1f %10d %10d%s\n", name[id], calls[id], mean[id] - o, mn[id] - o, mx[id] - o, bad[id] ? "  UNMATCHED MARKERS" : ""
+        m[name[id]] = mean[id] - o; md[name[id]] = med[id] - o
+        printf "   %-20s %6d %11.1f %10d %10d %10d %10d%s\n", name[id], calls[id], mean[id] - o, med[id] - o, p99[id] - o, mn[id] - o, mx[id] - o, bad[id] ? "  UNMATCHED MARKERS" : ""
       }
       printf "   (marker overhead %d instructions per interval, subtracted)\n", o
       print ""
-      print "   issue 13 bars (means):"
-      bar("EKF double <= 30 k", m["ekf_double"], 30000)
-      bar("UKF double <= 1.5 x EKF", m["ukf_double"], 1.5 * m["ekf_double"])
-      bar("PID double <= 1.5 k", m["pid_double"], 1500)
-      bar("plain RTI <= 400 k", m["rti_plain"], 400000)
-      bar("plain RTI feedback <= 60 k", m["rti_plain_feedback"], 60000)
-      bar("soft RTI <= 1.3 x plain", m["rti_soft"], 1.3 * m["rti_plain"])
-      printf "   UKF/EKF %.3f (double) %.3f (float); soft/plain %.3f\n", m["ukf_double"] / m["ekf_double"], m["ukf_float"] / m["ekf_float"], m["rti_soft"] / m["rti_plain"]
+      print "   issue 13 bars: mean (median) against the bar"
+      bar("EKF double <= 30 k", "ekf_double", 30000, 30000)
+      bar("UKF double <= 1.5 x EKF", "ukf_double", 1.5 * m["ekf_double"], 1.5 * md["ekf_double"])
+      bar("PID double <= 1.5 k", "pid_double", 1500, 1500)
+      bar("plain RTI <= 400 k", "rti_plain", 400000, 400000)
+      bar("plain RTI feedback <= 60 k", "rti_plain_feedback", 60000, 60000)
+      bar("soft RTI <= 1.3 x plain", "rti_soft", 1.3 * m["rti_plain"], 1.3 * md["rti_plain"])
+      if (("ekf_double" in m) && ("rti_plain" in m))
+        printf "   UKF/EKF %.3f (double) %.3f (float); soft/plain %.3f (means), %.3f (medians)\n", m["ukf_double"] / m["ekf_double"], m["ukf_float"] / m["ekf_float"], m["rti_soft"] / m["rti_plain"], md["rti_soft"] / md["rti_plain"]
     }
-    function bar(what, val, lim) {
-      if (val == "") return
-      printf "   %-28s %11.1f vs %11.1f  %s\n", what, val, lim, val <= lim ? "met" : "MISSED"
+    function bar(what, n, lim, lim_md) {
+      if (!(n in m)) return
+      printf "   %-28s %10.1f (%8d) vs %9.1f (%9.1f)  %s\n", what, m[n], md[n], lim, lim_md, m[n] <= lim ? "met" : (md[n] <= lim_md ? "MISSED (median met)" : "MISSED")
     }' "$out/$a.out" "$out/$a.insn"
+}
+
+profile() {  # $1 = arch, $2 = call name
+  local a=$1 name=$2 q id bin=$out/gust_bench_arm_$1
+  case $a in armv7) q=qemu-arm ;; aarch64) q=qemu-aarch64 ;; esac
+  id=$(awk -v n="$name" '$1 == "gust-bench-id" && $3 == n { print $2 }' "$out/$a.out")
+  if [ -z "$id" ]; then echo "no call named $name (see $out/$a.out)" >&2; return 1; fi
+  echo
+  echo "== $a: where $name's instructions go ($q -plugin $plugin,profile=$id ...)"
+  (cd "$root" && "$q" -plugin "$plugin,profile=$id" -d plugin -D "$out/$a.$name.profile" "$bin" \
+     --csv benchmarks/data/weight_drop_mocap_inputs.csv --mpc-calls "$mpc_calls" >/dev/null)
+  grep '^gust-insn-profile' "$out/$a.$name.profile" | sed 's/^gust-insn-profile //' | head -26 |
+    c++filt | cut -c1-140 | sed 's/^/   /'
 }
 
 archs=(armv7 aarch64)
@@ -113,3 +134,6 @@ archs=(armv7 aarch64)
 for a in "${archs[@]}"; do build "$a"; done
 for a in "${archs[@]}"; do run "$a"; done
 for a in "${archs[@]}"; do table "$a"; done
+for a in "${archs[@]}"; do
+  for p in "${profiles[@]+"${profiles[@]}"}"; do profile "$a" "$p"; done
+done
