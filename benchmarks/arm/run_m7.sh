@@ -10,17 +10,19 @@
 # linked, and compares the outputs with the host float build of the same source (1e-4 relative).
 # Not a test, not part of CI.
 #
-#   benchmarks/arm/run_m7.sh [--profile ekf|ukf|pid]
+#   benchmarks/arm/run_m7.sh [--profile ekf|ukf|pid] [--opt -O2]
 #
+# --opt replaces the issue's -Os (for comparison only; outputs then go to build/arm/m7-O2/ etc.).
 # Outputs under build/arm/m7/.
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/../.." && pwd)
-out=$root/build/arm/m7
 prof=
+opt=-Os
 while [ $# -gt 0 ]; do
   case $1 in
     --profile) prof=$2; shift 2 ;;
+    --opt) opt=$2; shift 2 ;;
     -h|--help) sed -n 2,15p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
@@ -38,6 +40,8 @@ if [ ${#need[@]} -gt 0 ]; then
   echo "== apt-get install ${need[*]}"
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
 fi
+out=$root/build/arm/m7
+[ "$opt" = -Os ] || out=$root/build/arm/m7$opt
 mkdir -p "$out"
 
 plugin=$root/build/arm/libinsn_between_markers.so
@@ -59,7 +63,7 @@ if [ ! -f "$inputs" ] || [ "$csv" -nt "$inputs" ]; then
 fi
 
 src=$root/benchmarks/arm/m7/m7_bench.cpp
-m7flags=(-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -Os -fno-exceptions -fno-rtti
+m7flags=(-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb $opt -fno-exceptions -fno-rtti
          -fno-threadsafe-statics -ffunction-sections -fdata-sections -DNDEBUG)
 inc=(-I"$root/include" -isystem /usr/include/eigen3 -I"$out")
 deps=("$src" "$root/benchmarks/arm/m7/runtime.hpp" "$root/benchmarks/arm/m7/mps2_an500.ld"
@@ -114,7 +118,7 @@ grep -q '^gust-m7 done' "$out/all.out" || { echo "the M7 run did not finish:"; t
 
 read -r base_flash base_ram < <(sizes base)
 echo
-echo "== Cortex-M7 (mps2-an500), Scalar = float, -Os: guest instructions per call (marker overhead subtracted)"
+echo "== Cortex-M7 (mps2-an500), Scalar = float, $opt: guest instructions per call (marker overhead subtracted)"
 awk '
   $1 == "gust-insn" && $2 ~ /^id=/ {
     for (i = 2; i <= NF; ++i) { split($i, kv, "="); v[kv[1]] = kv[2] }
@@ -125,12 +129,14 @@ awk '
 
 echo
 echo "== memory per component (differences from the base image: runtime, markers, inputs)"
-printf "   %-6s %12s %12s %14s %12s %s\n" comp "flash [B]" "static RAM" "sizeof(obj)" "stack [B]" "(-fstack-usage: largest frames)"
+printf "   %-6s %10s %11s %12s %11s %s\n" comp "flash [B]" "static RAM" "sizeof(obj)" "stack [B]" "(painted: worst, step, initialize)"
 for c in ekf ukf pid; do
   read -r f r < <(sizes "$c")
   so=$(awk -v k="sizeof_$c" '$1 == "gust-m7" && $2 == k { print $3 }' "$out/all.out")
   st=$(awk -v k="stack_$c" '$1 == "gust-m7" && $2 == k { print $3 }' "$out/all.out")
-  printf "   %-6s %12d %12d %14s %12s\n" "$c" $((f - base_flash)) $((r - base_ram)) "$so" "$st"
+  ss=$(awk -v k="stack_${c}_s" '$1 == "gust-m7" && $2 == k { print $3 }' "$out/all.out")
+  si=$(awk -v k="stack_${c}_i" '$1 == "gust-m7" && $2 == k { print $3 }' "$out/all.out")
+  printf "   %-6s %10d %11d %12s %11s   %s / %s\n" "$c" $((f - base_flash)) $((r - base_ram)) "$so" "$st" "${ss:--}" "${si:--}"
 done
 printf "   %-6s %12d %12d   (the runtime, markers and vector table; inputs: %s B more flash)\n" base "$base_flash" "$base_ram" \
   "$(arm-none-eabi-size -A "$out/base.elf" | awk '$1 == ".gust_inputs" { print $2 }')"
@@ -171,12 +177,14 @@ pid=$(awk '$1 == "gust-insn" && $2 == "id=0" { split($4, a, "="); o = a[2] } $1 
 read -r f r < <(sizes ekf)
 so=$(awk '$1 == "gust-m7" && $2 == "sizeof_ekf" { print $3 }' "$out/all.out")
 st=$(awk '$1 == "gust-m7" && $2 == "stack_ekf" { print $3 }' "$out/all.out")
+ss=$(awk '$1 == "gust-m7" && $2 == "stack_ekf_s" { print $3 }' "$out/all.out")
 verdict() { awk -v v="$1" -v l="$2" 'BEGIN { print (v + 0 <= l + 0) ? "met" : "MISSED" }'; }
 printf "   %-36s %10s vs %8s  %s\n" "EKF instructions per step" "$ekf" 35000 "$(verdict "$ekf" 35000)"
 printf "   %-36s %10s vs %8s  %s\n" "EKF flash [B]" $((f - base_flash)) 24576 "$(verdict $((f - base_flash)) 24576)"
 printf "   %-36s %10s vs %8s  %s\n" "EKF RAM per instance (sizeof) [B]" "$so" 4096 "$(verdict "$so" 4096)"
 printf "   %-36s %10s vs %8s  %s\n" "EKF static RAM of the image [B]" $((r - base_ram)) 4096 "$(verdict $((r - base_ram)) 4096)"
-printf "   %-36s %10s vs %8s  %s\n" "EKF worst stack [B]" "$st" 2048 "$(verdict "$st" 2048)"
+printf "   %-36s %10s vs %8s  %s\n" "EKF worst stack, initialize [B]" "$st" 2048 "$(verdict "$st" 2048)"
+printf "   %-36s %10s vs %8s  %s\n" "EKF worst stack, steps only [B]" "$ss" 2048 "$(verdict "$ss" 2048)"
 printf "   %-36s %10s vs %8s  %s\n" "PID instructions per call" "$pid" 1500 "$(verdict "$pid" 1500)"
 
 if [ -n "$prof" ]; then

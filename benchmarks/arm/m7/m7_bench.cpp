@@ -70,9 +70,11 @@ gust::VehicleMeasurement<float> measurement(int k) {
 // The filters live in static storage (their RAM is .bss, as on a flight controller).
 template <typename Filter>
 bool run_filter(Filter& f, const char* name, unsigned id, V3* force_out) {
-  if (f.initialize(measurement<Filter>(0)) != gust::Status::kOk) return false;
-  int bad = 0;
   m7::paint_stack();
+  if (f.initialize(measurement<Filter>(0)) != gust::Status::kOk) return false;
+  const std::size_t stack_init = m7::stack_used();  // initialize() alone
+  int bad = 0;
+  m7::paint_stack();  // then the steps (predict + update)
   for (int k = 1; k < kGustInputRows; ++k) {
     const gust::DisturbanceInput<float> u = gust::make_disturbance_input(kGustInputs[k - 1][1], row3(k - 1, 2));
     const gust::VehicleMeasurement<float> z = measurement<Filter>(k);
@@ -96,13 +98,19 @@ bool run_filter(Filter& f, const char* name, unsigned id, V3* force_out) {
       }
     }
   }
-  const std::size_t stack = m7::stack_used();
+  const std::size_t stack_step = m7::stack_used();
   char key[32];
   int n = 0;
   for (const char* c = "stack_"; *c; ++c) key[n++] = *c;
   for (const char* c = name; *c; ++c) key[n++] = *c;
   key[n] = 0;
-  out_size(key, stack);
+  out_size(key, stack_step > stack_init ? stack_step : stack_init);
+  key[n] = '_';
+  key[n + 1] = 's';
+  key[n + 2] = 0;
+  out_size(key, stack_step);
+  key[n + 1] = 'i';
+  out_size(key, stack_init);
   n = 0;
   for (const char* c = "bad_"; *c; ++c) key[n++] = *c;
   for (const char* c = name; *c; ++c) key[n++] = *c;
