@@ -102,11 +102,17 @@ build ekf -DGUST_M7_EKF
 build ukf -DGUST_M7_UKF
 build pid -DGUST_M7_PID
 build all -DGUST_M7_EKF -DGUST_M7_UKF -DGUST_M7_PID
+build mpc -DGUST_M7_MPC
 
 host=$out/m7_bench_host
 if stale "$host"; then
   echo "== build host float reference: g++ -O2 -DGUST_M7_HOST"
   g++ -std=c++17 -O2 -DNDEBUG -DGUST_M7_HOST -DGUST_M7_EKF -DGUST_M7_UKF -DGUST_M7_PID -Wno-psabi "${inc[@]}" "$src" -o "$host"
+fi
+host_mpc=$out/m7_bench_host_mpc
+if stale "$host_mpc"; then
+  echo "== build host float reference of the MPC: g++ -O2 -DGUST_M7_HOST -DGUST_M7_MPC"
+  g++ -std=c++17 -O2 -DNDEBUG -DGUST_M7_HOST -DGUST_M7_MPC -Wno-psabi "${inc[@]}" "$src" -o "$host_mpc"
 fi
 
 qemu=(qemu-system-arm -M mps2-an500 -display none -serial none -monitor none -chardev stdio,id=sh0
@@ -115,6 +121,10 @@ echo "== run: ${qemu[*]} -kernel $out/all.elf -plugin $plugin -d plugin -D $out/
 timeout 600 "${qemu[@]}" -kernel "$out/all.elf" -plugin "$plugin" -d plugin -D "$out/all.insn" >"$out/all.out"
 grep -q '^gust-m7 done' "$out/all.out" || { echo "the M7 run did not finish:"; tail -5 "$out/all.out"; exit 1; }
 "$host" >"$out/host.out"
+echo "== run: ${qemu[*]} -kernel $out/mpc.elf -plugin $plugin -d plugin -D $out/mpc.insn"
+timeout 900 "${qemu[@]}" -kernel "$out/mpc.elf" -plugin "$plugin" -d plugin -D "$out/mpc.insn" >"$out/mpc.out" || true
+grep -q '^gust-m7 done' "$out/mpc.out" || { echo "the M7 MPC run did not finish:"; tail -3 "$out/mpc.out"; }
+"$host_mpc" >"$out/host_mpc.out"
 
 read -r base_flash base_ram < <(sizes base)
 echo
@@ -123,9 +133,14 @@ awk '
   $1 == "gust-insn" && $2 ~ /^id=/ {
     for (i = 2; i <= NF; ++i) { split($i, kv, "="); v[kv[1]] = kv[2] }
     if (v["id"] == 0) { o = v["mean"]; next }
-    name = v["id"] == 1 ? "ekf_float" : v["id"] == 2 ? "ukf_float" : v["id"] == 5 ? "pid_float" : "id" v["id"]
-    printf "   %-10s %6d %10.1f %9d %9d %9d %9d\n", name, v["calls"], v["mean"] - o, v["median"] - o, v["p99"] - o, v["min"] - o, v["max"] - o
-  }' "$out/all.insn" | { printf "   %-10s %6s %10s %9s %9s %9s %9s\n" call calls mean median p99 min max; cat; }
+    id = v["id"]
+    name = id == 1 ? "ekf_float" : id == 2 ? "ukf_float" : id == 5 ? "pid_float" : id == 30 ? "mpc_controller" : \
+           id == 10 ? "rti_plain" : id == 11 ? "rti_plain_setup" : id == 12 ? "rti_plain_prepare" : id == 13 ? "rti_plain_feedback" : \
+           id == 20 ? "rti_soft" : id == 21 ? "rti_soft_setup" : id == 22 ? "rti_soft_prepare" : id == 23 ? "rti_soft_feedback" : "id" id
+    printf "   %-18s %6d %11.1f %10d %10d %10d %10d\n", name, v["calls"], v["mean"] - o, v["median"] - o, v["p99"] - o, v["min"] - o, v["max"] - o
+  }' "$out/all.insn" "$out/mpc.insn" | { printf "   %-18s %6s %11s %10s %10s %10s %10s\n" call calls mean median p99 min max; cat; }
+echo "   MPC (float, default options; the whole-call ids are a second pass of the same calls):"
+awk '$1 == "gust-m7" && ($2 ~ /^(bad|worst_status|soft_active)_/) { printf "     %s %s\n", $2, $3 }' "$out/mpc.out"
 
 echo
 echo "== memory per component (differences from the base image: runtime, markers, inputs)"
@@ -140,6 +155,12 @@ for c in ekf ukf pid; do
 done
 printf "   %-6s %12d %12d   (the runtime, markers and vector table; inputs: %s B more flash)\n" base "$base_flash" "$base_ram" \
   "$(arm-none-eabi-size -A "$out/base.elf" | awk '$1 == ".gust_inputs" { print $2 }')"
+read -r f r < <(sizes mpc)
+mpc_arena=$(awk '$1 == "gust-m7" && $2 == "arena_total" { print $3 }' "$out/mpc.out")
+printf "   %-6s %10d %11d   (controller + plain + soft solvers; static RAM without the 512 KB arena and the\n" mpc \
+  $((f - base_flash)) $((r - base_ram - 524288 - 20800))
+echo "          20.8 KB landing log; start-up heap taken from the arena, bytes:"
+awk '$1 == "gust-m7" && ($2 ~ /^arena_/ || $2 ~ /^sizeof_(mpc|sqp)/ || $2 ~ /^stack_(mpc|rti)/) { printf "            %s %s\n", $2, $3 }' "$out/mpc.out"
 read -r f r < <(sizes all)
 printf "   %-6s %12d %12d   (all three; RAM includes the 19.2 KB force log the PID replays)\n" all "$f" "$r"
 echo "   largest stack frames of the all-in-one image (-fstack-usage, bytes):"
@@ -169,6 +190,17 @@ awk '
     if (r > 1e-4) bad++
   }
   END { printf "   %d values compared, worst %.2e (%s), above 1e-4: %d\n", n, worst, wk, bad + 0 }' "$out/host.out" "$out/all.out"
+awk '
+  FNR == NR { if ($1 == "gust-m7" && NF == 4) ref[$2 " " $3] = $4; next }
+  $1 == "gust-m7" && NF == 4 && (($2 " " $3) in ref) {
+    a = $4 + 0; b = ref[$2 " " $3] + 0; n++
+    d = a - b; if (d < 0) d = -d
+    s = (a < 0 ? -a : a); t = (b < 0 ? -b : b); if (t > s) s = t
+    if (s < 1e-6) next
+    r = d / s; if (r > worst) { worst = r; wk = $2 " step " $3 }
+    if (r > 1e-4) bad++
+  }
+  END { printf "   MPC: %d values compared, worst %.2e (%s), above 1e-4: %d\n", n, worst, wk, bad + 0 }' "$out/host_mpc.out" "$out/mpc.out"
 
 echo
 echo "== issue 13 bars (Cortex-M7, float)"

@@ -7,6 +7,13 @@
 //   GUST_M7_UKF  the same for DisturbanceUkf<float> (id 2)
 //   GUST_M7_PID  one PidPositionController<float>::compute per step, fed the EKF's force when
 //                the EKF is compiled in (id 5)
+//   GUST_M7_MPC  the MPC (float, N = 20): MpcController<float>::compute in closed loop on
+//                gust_bench_mpc's synthetic landing through a gust (id 30, 400 calls), then the
+//                RTI call of SqpSolver<float, 0> and <float, 2> on the recorded closed loop,
+//                split into setup / preparation / feedback (ids 11-13, 21-23) and whole (10, 20).
+//                The MPC sizes its std::vectors at construction: this image (only) gets a
+//                start-up arena (operator new bumps through a static buffer; delete traps) and
+//                prints how much of it each construction took and that the runs took none.
 // Every measured call sits between gust_bench_begin/end(id) for the QEMU plugin
 // (benchmarks/qemu/insn_between_markers.c, system mode). The program prints, as
 // "gust-m7 <key> <value>" lines: per-step outputs (force, torque, thrust every 100 steps and at
@@ -25,7 +32,57 @@
 #if defined(GUST_M7_PID)
 #include "gust/control/pid.hpp"
 #endif
+#if defined(GUST_M7_MPC)
+#include <new>
+
+#include "gust/mpc/mpc.hpp"
+#endif
 #include "gust/geometry/euler.hpp"
+
+#if defined(GUST_M7_MPC) && !defined(GUST_M7_HOST)
+// The start-up arena of the MPC image: allocations only ever grow it (nothing is freed), and it
+// is reported before and after the measured runs.
+namespace m7 {
+constexpr std::size_t kArenaBytes = 512 * 1024;
+alignas(8) unsigned char g_arena[kArenaBytes];
+std::size_t g_arena_used = 0;
+std::size_t arena_used() { return g_arena_used; }
+}  // namespace m7
+void* operator new(std::size_t n) {
+  const std::size_t start = (m7::g_arena_used + 7u) & ~std::size_t(7);
+  if (start + n > m7::kArenaBytes) {
+    m7::write("gust-m7: start-up arena exhausted\n");
+    m7::exit_program(false);
+  }
+  m7::g_arena_used = start + n;
+  return m7::g_arena + start;
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+// Over-aligned types (Eigen's fixed-size vectors ask for 16 bytes) come through these.
+void* operator new(std::size_t n, std::align_val_t a) {
+  const std::size_t al = static_cast<std::size_t>(a);
+  m7::g_arena_used = (m7::g_arena_used + al - 1) & ~(al - 1);
+  return operator new(n);
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete[](void*) noexcept { gust_m7_fault(); }
+void operator delete[](void*, std::size_t) noexcept { gust_m7_fault(); }
+void operator delete(void*, std::align_val_t) noexcept { gust_m7_fault(); }
+void operator delete(void*, std::size_t, std::align_val_t) noexcept { gust_m7_fault(); }
+void operator delete[](void*, std::align_val_t) noexcept { gust_m7_fault(); }
+void operator delete[](void*, std::size_t, std::align_val_t) noexcept { gust_m7_fault(); }
+// libstdc++'s containers report impossible sizes through these; the library's are built with
+// exceptions (they would pull in the unwinder and malloc), so they trap here instead.
+namespace std {
+void __throw_length_error(const char*) { gust_m7_fault(); }
+void __throw_bad_alloc() { gust_m7_fault(); }
+void __throw_bad_array_new_length() { gust_m7_fault(); }
+}  // namespace std
+#elif defined(GUST_M7_MPC)
+namespace m7 {
+inline std::size_t arena_used() { return 0; }
+}  // namespace m7
+#endif
 
 namespace {
 
@@ -174,6 +231,195 @@ void run_pid(const V3* force) {
 }
 #endif
 
+#if defined(GUST_M7_MPC)
+using MpcVecX = gust::Vec<float, 9>;
+using gust::mpc::MpcConfig;
+
+// gust_bench_mpc's landing: from 3 m down to 0.2 m at 0.5 m/s, tangent -z.
+class LandingReference final : public gust::ReferenceSource<float> {
+ public:
+  float t0 = 0.0f;
+  gust::PositionReference<float> reference_at(float tau) const noexcept override {
+    float z = 3.0f - 0.5f * (t0 + tau);
+    if (z < 0.2f) z = 0.2f;
+    gust::PositionReference<float> r;
+    r.tangent_W = V3(0, 0, -1);
+    r.p_W = V3(0, 0, z);
+    r.v_W = V3(0, 0, z > 0.2f ? -0.5f : 0.0f);
+    return r;
+  }
+};
+// gust_bench_mpc's fan gust between z = 1 and 2 m.
+V3 gust_force(float z, float t) {
+  float in = 2.0f - std::abs(z - 1.5f) * 2.0f;
+  in = in < 0.0f ? 0.0f : (in > 1.0f ? 1.0f : in);
+  return V3(2.5f * in * (1.0f + 0.2f * std::sin(7.0f * t)), 0.4f * in * std::sin(3.0f * t), -0.3f * in);
+}
+
+constexpr int kMpcCalls = 400;
+struct MpcSample {
+  float t;
+  MpcVecX x;
+  V3 f;
+};
+MpcSample g_landing[kMpcCalls];  // benchmark data: the closed loop's states and force estimates
+
+// Static storage constructed in main (placement new), so that each construction's arena use
+// can be measured.
+alignas(gust::mpc::MpcController<float>) unsigned char g_ctrl_buf[sizeof(gust::mpc::MpcController<float>)];
+alignas(gust::mpc::SqpSolver<float, 0>) unsigned char g_sqp0_buf[sizeof(gust::mpc::SqpSolver<float, 0>)];
+alignas(gust::mpc::SqpSolver<float, 2>) unsigned char g_sqp2_buf[sizeof(gust::mpc::SqpSolver<float, 2>)];
+alignas(gust::mpc::OcpData<float, 0>) unsigned char g_data0_buf[sizeof(gust::mpc::OcpData<float, 0>)];
+alignas(gust::mpc::OcpData<float, 2>) unsigned char g_data2_buf[sizeof(gust::mpc::OcpData<float, 2>)];
+
+// gust_bench_mpc's synthetic_landing, in float: the RTI controller in closed loop on its model.
+void run_mpc_controller() {
+  const std::size_t a0 = m7::arena_used();
+  gust::mpc::MpcControllerConfig<float> cfg;
+  auto* mpc = new (g_ctrl_buf) gust::mpc::MpcController<float>(cfg);
+  out_size("sizeof_mpc_controller", sizeof(gust::mpc::MpcController<float>));
+  out_size("arena_mpc_controller", m7::arena_used() - a0);
+  const gust::mpc::ShootingModel<float> plant(cfg.ocp.model, 0.01f);
+  LandingReference ref;
+  MpcVecX x = MpcVecX::Zero();
+  x(2) = 3.0f;
+  V3 f_est = V3::Zero();
+  gust::AttitudeThrustSetpoint<float> sp;
+  int bad = 0;
+  gust::Status worst = gust::Status::kOk;
+  const std::size_t a1 = m7::arena_used();
+  m7::paint_stack();
+  for (int i = 0; i < kMpcCalls; ++i) {
+    const float t = 0.01f * static_cast<float>(i);
+    const V3 f = gust_force(x(2), t);
+    f_est += 0.1f * (f - f_est);  // a lagging estimator
+    g_landing[i] = {t, x, f_est};
+    gust::ControllerInput<float> in;
+    in.t = t;
+    in.dt = 0.01f;
+    ref.t0 = t;
+    in.reference = &ref;
+    in.state.p_W = x.segment<3>(0);
+    in.state.v_W = x.segment<3>(3);
+    in.state.q_W_B = gust::quaternion_from_euler(V3(x.segment<3>(6)));
+    in.disturbance.force_W = f_est;
+    in.disturbance.valid = true;
+    gust_bench_begin(30);
+    const gust::Status st = mpc->compute(in, &sp);
+    gust_bench_end(30);
+    bad += !gust::is_ok(st);
+    worst = gust::worst(worst, st);
+    const V3 e = gust::euler_from_quaternion(sp.q_W_B);
+    x = plant.step(x, gust::Vec<float, 3>(sp.thrust / cfg.ocp.mass, e(0), e(1)), f / cfg.ocp.mass);
+    if (i % 50 == 0 || i == kMpcCalls - 1) {
+      out("mpc_thrust", i, double(sp.thrust));
+      out("mpc_px", i, double(x(0)));
+      out("mpc_pz", i, double(x(2)));
+    }
+  }
+  out_size("stack_mpc_controller", m7::stack_used());
+  out_size("arena_mpc_controller_runs", m7::arena_used() - a1);
+  out_size("bad_mpc_controller", static_cast<unsigned long long>(bad));
+  m7::write("gust-m7 worst_status_mpc_controller ");
+  m7::write(gust::to_string(worst));
+  m7::write("\n");
+}
+
+// One pass of RTI calls of SqpSolver<float, NG> over the recorded landing: each phase in its own
+// id (split) or the whole call.
+template <int NG>
+void rti_pass(gust::mpc::SqpSolver<float, NG>& sqp, gust::mpc::OcpData<float, NG>& data, const MpcConfig<float>& cfg,
+              bool split, unsigned id_total, const char* name) {
+  LandingReference ref;
+  int bad = 0, active = 0;
+  gust::Status worst = gust::Status::kOk;
+  double sink = 0;
+  const unsigned id_setup = id_total + 1, id_prep = id_total + 2, id_fb = id_total + 3;
+  m7::paint_stack();
+  for (int i = 0; i < kMpcCalls; ++i) {
+    const MpcSample& s = g_landing[i];
+    gust_bench_begin(split ? id_setup : id_total);
+    if (sqp.initialized()) sqp.shift(0.01f / cfg.Ts, data.a_ext);
+    ref.t0 = s.t;
+    data.a_ext = s.f / cfg.mass;
+    for (int k = 0; k <= cfg.N; ++k) data.set_stage(k, ref.reference_at(static_cast<float>(k) * cfg.Ts), s.x(8), cfg);
+    if (!sqp.initialized()) sqp.initialize(data, s.x);
+    if (split) {
+      gust_bench_end(id_setup);
+      gust_bench_begin(id_prep);
+    }
+    const gust::Status sp = sqp.prepare(data);
+    if (split) {
+      gust_bench_end(id_prep);
+      gust_bench_begin(id_fb);
+    }
+    const gust::Status sf = sqp.feedback(s.x);
+    gust_bench_end(split ? id_fb : id_total);
+    bad += (sp != gust::Status::kOk) + (sf != gust::Status::kOk);
+    worst = gust::worst(worst, gust::worst(sp, sf));
+    if constexpr (NG > 0) {
+      const auto& sol = sqp.solution();
+      bool act = false;
+      for (std::size_t k = 1; k < sol.s_lb.size(); ++k) act = act || sol.s_lb[k].maxCoeff() > 0 || sol.s_ub[k].maxCoeff() > 0;
+      active += act;
+    }
+    sink += double(sqp.first_input().sum());
+    if (!split && (i % 50 == 0 || i == kMpcCalls - 1)) {
+      char key[32];
+      int n = 0;
+      for (const char* c = name; *c; ++c) key[n++] = *c;
+      for (const char* c = "_u0"; *c; ++c) key[n++] = *c;
+      key[n] = 0;
+      out(key, i, double(sqp.first_input()(0)));
+    }
+  }
+  char key[40];
+  int n = 0;
+  for (const char* c = "stack_"; *c; ++c) key[n++] = *c;
+  for (const char* c = name; *c; ++c) key[n++] = *c;
+  key[n] = 0;
+  out_size(key, m7::stack_used());
+  n = 0;
+  for (const char* c = "soft_active_"; *c; ++c) key[n++] = *c;
+  for (const char* c = name; *c; ++c) key[n++] = *c;
+  key[n] = 0;
+  out_size(key, static_cast<unsigned long long>(active));
+  n = 0;
+  for (const char* c = "bad_"; *c; ++c) key[n++] = *c;
+  for (const char* c = name; *c; ++c) key[n++] = *c;
+  key[n] = 0;
+  out_size(key, static_cast<unsigned long long>(bad));
+  m7::write("gust-m7 worst_status_");
+  m7::write(name);
+  m7::write(" ");
+  m7::write(gust::to_string(worst));
+  m7::write("\n");
+  (void)sink;
+}
+
+template <int NG>
+void run_rti(unsigned char* sqp_buf, unsigned char* data_buf, unsigned id_total, const char* name) {
+  MpcConfig<float> cfg = MpcConfig<float>::hummingbird();
+  cfg.soft.enabled = NG > 0;
+  const std::size_t a0 = m7::arena_used();
+  auto* sqp = new (sqp_buf) gust::mpc::SqpSolver<float, NG>(cfg, gust::mpc::SqpOptions<float>{});
+  auto* data = new (data_buf) gust::mpc::OcpData<float, NG>(cfg.N);
+  char key[40];
+  int n = 0;
+  for (const char* c = "arena_"; *c; ++c) key[n++] = *c;
+  for (const char* c = name; *c; ++c) key[n++] = *c;
+  key[n] = 0;
+  out_size(key, m7::arena_used() - a0);
+  const std::size_t a1 = m7::arena_used();
+  for (int pass = 0; pass < 2; ++pass) {  // phases, then whole calls, each from a reset solver
+    sqp->reset();
+    rti_pass<NG>(*sqp, *data, cfg, pass == 0, id_total, name);
+  }
+  if (m7::arena_used() != a1) m7::write("gust-m7 the RTI calls allocated\n");
+  // The objects are never destroyed (static storage; their destructors would free).
+}
+#endif
+
 }  // namespace
 
 int main() {
@@ -193,6 +439,14 @@ int main() {
 #if defined(GUST_M7_PID)
   out_size("sizeof_pid", sizeof(g_pid));
   run_pid(force);
+#endif
+#if defined(GUST_M7_MPC)
+  run_mpc_controller();
+  out_size("sizeof_sqp_plain", sizeof(gust::mpc::SqpSolver<float, 0>) + sizeof(gust::mpc::OcpData<float, 0>));
+  out_size("sizeof_sqp_soft", sizeof(gust::mpc::SqpSolver<float, 2>) + sizeof(gust::mpc::OcpData<float, 2>));
+  run_rti<0>(g_sqp0_buf, g_data0_buf, 10, "rti_plain");
+  run_rti<2>(g_sqp2_buf, g_data2_buf, 20, "rti_soft");
+  out_size("arena_total", m7::arena_used());
 #endif
   (void)force;
   m7::write("gust-m7 done\n");
