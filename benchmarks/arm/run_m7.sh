@@ -174,7 +174,14 @@ echo
 if arm-none-eabi-nm "$out/all.elf" | grep -q -E ' T (malloc|_malloc_r)$'; then
   echo "== heap: malloc IS linked into the image"
 else
-  echo "== heap: no malloc in the image (and _sbrk traps; the run finished, so it was never called)"
+  echo "== heap: no malloc in the EKF/UKF/PID image (and _sbrk traps; the run finished, so it was never called)"
+fi
+if arm-none-eabi-nm "$out/mpc.elf" | grep -q -E ' T (malloc|_malloc_r)$'; then
+  echo "   MPC image: malloc IS linked"
+else
+  runs=$(awk '$1 == "gust-m7" && $2 == "arena_mpc_controller_runs" { print $3 }' "$out/mpc.out")
+  grep -q 'the RTI calls allocated' "$out/mpc.out" && runs="$runs (and the RTI passes allocated)"
+  echo "   MPC image: no malloc; its std::vectors take $(awk '$1 == "gust-m7" && $2 == "arena_total" { print $3 }' "$out/mpc.out") B of the start-up arena at construction, $runs B in the controller's runs"
 fi
 
 echo
