@@ -2,7 +2,7 @@
 # Instructions per call on ARM (issue 13): builds the QEMU plugin
 # (benchmarks/qemu/insn_between_markers.c) and gust_bench_arm (benchmarks/arm/bench_arm.cpp) for
 # armv7 (Cortex-A15 flags, Thumb-2, hard float) and aarch64, both static, runs each under qemu-user
-# with the plugin and prints, per measured call, calls / mean / min / max guest instructions (the
+# with the plugin and prints, per measured call, calls / mean / median / p99 / min / max guest instructions (the
 # marker overhead, id 0, subtracted) and issue 13's bars. Not a test, not part of CI.
 #
 #   benchmarks/arm/run.sh [--arch armv7|aarch64|both] [--mpc-calls N] [--profile NAME]...
@@ -26,7 +26,7 @@ while [ $# -gt 0 ]; do
     --arch) arch=$2; shift 2 ;;
     --mpc-calls) mpc_calls=$2; shift 2 ;;
     --profile) profiles+=("$2"); shift 2 ;;
-    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,16p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done

@@ -8,7 +8,8 @@
 # under qemu-system-arm with semihosting and the instruction-count plugin; prints the worst
 # stack per component (stack painting; -fstack-usage frames beside it), checks that malloc is not
 # linked, and compares the outputs with the host float build of the same source (1e-4 relative).
-# Not a test, not part of CI.
+# A separate image holds the float MPC (controller and RTI plain/soft by phase), with a start-up
+# arena for its std::vectors whose use it reports. Not a test, not part of CI.
 #
 #   benchmarks/arm/run_m7.sh [--profile ekf|ukf|pid] [--opt -O2]
 #
@@ -23,7 +24,7 @@ while [ $# -gt 0 ]; do
   case $1 in
     --profile) prof=$2; shift 2 ;;
     --opt) opt=$2; shift 2 ;;
-    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,18p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
