@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
   case $1 in
     --profile) prof=$2; shift 2 ;;
     --opt) opt=$2; shift 2 ;;
-    -h|--help) sed -n 2,18p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
