@@ -25,11 +25,6 @@ namespace {
 // The paper's vehicle (gust's preset): its mixer closes the test's loop — the controller's
 // (T, η) is allocated to ESC commands at the present battery voltage, which the front end
 // maps back through the rotor maps.
-const gust::VehicleParams<double, 4>& vehicle() {
-  static const gust::VehicleParams<double, 4> v = gust::hummingbird_700g<double>();
-  return v;
-}
-
 Eigen::Vector4d commands_for(const gust::Mixer<double, 4>& mixer, double thrust, const Eigen::Vector3d& eta,
                              double voltage) {
   Eigen::Vector4d w;
@@ -37,17 +32,6 @@ Eigen::Vector4d commands_for(const gust::Mixer<double, 4>& mixer, double thrust,
   gust::Mixer<double, 4>::Allocation a;
   mixer.allocate(w, voltage, a);
   return a.command;
-}
-
-// HoverSim with the preset's mass and inertia, so the filter's model matches the truth.
-gust_test::HoverSim make_sim(unsigned seed) {
-  gust_test::HoverSim sim(seed);
-  gust::RigidBody<double>::Params p;
-  p.mass = vehicle().mass;
-  p.inertia = vehicle().inertia;
-  sim.body = gust::RigidBody<double>(p);
-  sim.control();
-  return sim;
 }
 
 gust::DisturbanceFilterConfig<double> filter_config() {
@@ -59,11 +43,11 @@ gust::DisturbanceFilterConfig<double> filter_config() {
 template <class Filter>
 void closed_loop() {
   using Estimator = gust::DisturbanceEstimator<Filter, 4>;
-  Estimator est(vehicle(), filter_config());
-  gust_test::HoverSim sim = make_sim(21);
+  Estimator est(gust_test::preset_vehicle(), filter_config());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(21);
   gust_test::Rng rng(22);
   const gust::Mixer<double, 4>& mixer = est.mixer();
-  CHECK(est.filter().config().body.mass == vehicle().mass);
+  CHECK(est.filter().config().body.mass == gust_test::preset_vehicle().mass);
   double t = 0, voltage = 12.4;
   CHECK(est.health() == gust::EstimatorHealth::kUninitialized);
   CHECK_FALSE(est.estimate().valid);
@@ -144,16 +128,16 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.fault_after = 10;
   // No gates here: a rare gated outlier would be a (correctly reported) non-ok step.
-  gust::DisturbanceFilterConfig<double> fc = gust::filter_config_for(vehicle());
+  gust::DisturbanceFilterConfig<double> fc = gust::filter_config_for(gust_test::preset_vehicle());
   fc.gate_pos = fc.gate_vel = fc.gate_att = fc.gate_rate = 0;
   gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(
-      gust::DisturbanceEkf<double>(fc), gust::Mixer<double, 4>(vehicle()), ec);
-  gust_test::HoverSim sim = make_sim(23);
+      gust::DisturbanceEkf<double>(fc), gust::Mixer<double, 4>(gust_test::preset_vehicle()), ec);
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(23);
   const gust::Mixer<double, 4>& mixer = est.mixer();
   // PWM pulse widths, as an autopilot's actuator outputs.
   const auto pwm_for = [&](double thrust, const Eigen::Vector3d& eta, double voltage) {
     Eigen::Vector4d c = commands_for(mixer, thrust, eta, voltage);
-    for (int i = 0; i < 4; ++i) c(i) = gust::pwm_from_command(c(i), vehicle().pwm);
+    for (int i = 0; i < 4; ++i) c(i) = gust::pwm_from_command(c(i), gust_test::preset_vehicle().pwm);
     return c;
   };
   double t = 0;
@@ -189,7 +173,7 @@ TEST_CASE("front end reports a fault and recovers when good data return", "[esti
 TEST_CASE("front end configuration is validated", "[estimation][frontend][config]") {
   gust::DisturbanceEstimatorConfig<double> ec;
   ec.max_step = 1.0;  // above the filter's max_dt (0.5 s)
-  const gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> est(vehicle(), filter_config(), ec);
+  const gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> est(gust_test::preset_vehicle(), filter_config(), ec);
   gust_test::check_unconfigured(est, "max_step");
   {
     auto e = est;
@@ -208,8 +192,8 @@ TEST_CASE("front end configuration is validated", "[estimation][frontend][config
 }
 
 TEST_CASE("front end input is the mixer's forward map of the ESC commands", "[estimation][frontend]") {
-  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(vehicle(), filter_config());
-  gust_test::HoverSim sim = make_sim(5);
+  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> est(gust_test::preset_vehicle(), filter_config());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(5);
   const Eigen::Vector4d cmd(0.52, 0.55, 0.50, 0.53);
   const double voltage = 11.4;
   REQUIRE(est.step(0.0, cmd, voltage, sim.measure()) == gust::Status::kOk);
@@ -235,9 +219,9 @@ TEST_CASE("front end input is the mixer's forward map of the ESC commands", "[es
 
 TEST_CASE("front end steps allocate nothing", "[estimation][frontend][alloc]") {
   REQUIRE(gust_test::counting_operators_installed());
-  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> ekf(vehicle(), filter_config());
-  gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> ukf(vehicle(), filter_config());
-  gust_test::HoverSim sim = make_sim(9);
+  gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4> ekf(gust_test::preset_vehicle(), filter_config());
+  gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4> ukf(gust_test::preset_vehicle(), filter_config());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(9);
   const Eigen::Vector4d cmd = commands_for(ekf.mixer(), sim.thrust, sim.eta_prop, 11.5);
   std::vector<gust::VehicleMeasurement<double>> z;
   for (int k = 0; k < 200; ++k) {

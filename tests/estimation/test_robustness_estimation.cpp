@@ -17,21 +17,6 @@
 
 namespace {
 
-const gust::VehicleParams<double, 4>& vehicle() {
-  static const gust::VehicleParams<double, 4> v = gust::hummingbird_700g<double>();
-  return v;
-}
-
-gust_test::HoverSim make_sim(unsigned seed) {
-  gust_test::HoverSim sim(seed);
-  gust::RigidBody<double>::Params p;
-  p.mass = vehicle().mass;
-  p.inertia = vehicle().inertia;
-  sim.body = gust::RigidBody<double>(p);
-  sim.control();
-  return sim;
-}
-
 using Estimator = gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4>;
 
 // Input (b): the sim's own thrust and propeller torque.
@@ -60,8 +45,8 @@ double settle(Estimator& est, gust_test::HoverSim& sim) {
 TEST_CASE("robustness: one far-future timestamp costs one sample, not the front end", "[estimation][frontend][robust]") {
   // Issue 15 item 5: t + 1e6 was taken as an outage and re-initialised the filter there; every
   // later sample was then out of order (kInvalidDt) until the recovery re-initialised again.
-  Estimator est(vehicle());
-  gust_test::HoverSim sim = make_sim(31);
+  Estimator est(gust_test::preset_vehicle());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(31);
   double t = settle(est, sim);
   const Eigen::Vector3d f_before = est.estimate().force_W;
   sim.step(0.01);
@@ -87,8 +72,8 @@ TEST_CASE("robustness: a real clock jump is followed after clock_recovery_count 
   // Forward beyond max_time_jump (+1000 s) and backwards (-1000 s): rejected until
   // clock_recovery_count consistent samples, then re-initialised in the new time base.
   for (double jump : {1000.0, -1000.0}) {
-    Estimator est(vehicle());
-    gust_test::HoverSim sim = make_sim(32);
+    Estimator est(gust_test::preset_vehicle());
+    gust_test::HoverSim sim = gust_test::preset_hover_sim(32);
     double t = settle(est, sim) + jump;
     const int n = est.config().clock_recovery_count;
     for (int k = 1; k <= n; ++k) {
@@ -110,8 +95,8 @@ TEST_CASE("robustness: a real clock jump is followed after clock_recovery_count 
 
 TEST_CASE("robustness: a clock that stays broken reaches kFault", "[estimation][frontend][robust]") {
   // Issue 15 item 5: health stayed kConverging under persistent timestamp failures.
-  Estimator est(vehicle());
-  gust_test::HoverSim sim = make_sim(33);
+  Estimator est(gust_test::preset_vehicle());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(33);
   const double t = settle(est, sim);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int k = 0; k < est.config().fault_after; ++k) {
@@ -131,9 +116,9 @@ TEST_CASE("robustness: front end sub-step bounds are validated and hold", "[esti
     const gust::Validation v = ec.validate();
     CHECK_FALSE(v.ok());
     CHECK(std::string(v.message()).find("max_step must be in [") != std::string::npos);
-    Estimator est(vehicle(), gust::DisturbanceFilterConfig<double>{}, ec);
+    Estimator est(gust_test::preset_vehicle(), gust::DisturbanceFilterConfig<double>{}, ec);
     CHECK_FALSE(est.configured());
-    gust_test::HoverSim sim = make_sim(34);
+    gust_test::HoverSim sim = gust_test::preset_hover_sim(34);
     CHECK(step(est, sim, 0.0) == gust::Status::kInvalidConfig);
   }
   gust::DisturbanceEstimatorConfig<double> ec;
@@ -147,9 +132,9 @@ TEST_CASE("robustness: front end sub-step bounds are validated and hold", "[esti
 TEST_CASE("robustness: a voltage outside the rotor maps' range is reported, not healthy", "[estimation][frontend][robust]") {
   // Issue 15 item 12 (fixed before this test): the band was [0.5, 1.5] × nominal, so 16.6 V on
   // a 3S pack gave a -1.86 N f_z error reported as healthy.
-  Estimator est(vehicle());
-  gust_test::HoverSim sim = make_sim(35);
-  const auto& map = vehicle().rotor_map[0];
+  Estimator est(gust_test::preset_vehicle());
+  gust_test::HoverSim sim = gust_test::preset_hover_sim(35);
+  const auto& map = gust_test::preset_vehicle().rotor_map[0];
   const double v_over = map.voltage_max * (1.0 + est.config().voltage_margin) + 0.1;
   const Eigen::Vector4d cmd = Eigen::Vector4d::Constant(0.5);
   double t = 0.0;

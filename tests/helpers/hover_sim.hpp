@@ -14,6 +14,7 @@
 #include "gust/estimation/disturbance_model.hpp"
 #include "gust/geometry/euler.hpp"
 #include "gust/model/rigid_body.hpp"
+#include "gust/model/vehicle.hpp"
 
 namespace gust_test {
 
@@ -92,5 +93,22 @@ struct HoverSim {
   }
   gust::DisturbanceInput<double> input() const { return gust::make_disturbance_input(thrust, eta_prop); }
 };
+
+/// The 0.7 kg preset the front-end tests fly.
+inline const gust::VehicleParams<double, 4>& preset_vehicle() {
+  static const gust::VehicleParams<double, 4> v = gust::hummingbird_700g<double>();
+  return v;
+}
+
+/// HoverSim with the preset's mass and inertia, so the filter's model matches the truth.
+inline HoverSim preset_hover_sim(unsigned seed) {
+  HoverSim sim(seed);
+  gust::RigidBody<double>::Params p;
+  p.mass = preset_vehicle().mass;
+  p.inertia = preset_vehicle().inertia;
+  sim.body = gust::RigidBody<double>(p);
+  sim.control();
+  return sim;
+}
 
 }  // namespace gust_test
