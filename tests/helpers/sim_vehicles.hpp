@@ -127,7 +127,7 @@ gust::sim::Scenario<N> vehicle_hover_scenario(const SimVehicle& veh, const gust:
   gust::sim::Scenario<N> s{std::string("hover_") + veh.name,
                            "hover at 1.5 m",
                            duration,
-                           Params{veh.params<N>(), motors, veh.battery(), 1000.0, true, 0.0, 0.08},
+                           Params{veh.params<N>(), motors, veh.battery(), 1000.0, true, 0.0, 0.08, gust::sim::RotorFault{}},
                            z,
                            gust::sim::ImuParams{},
                            gust::sim::AttitudeControllerParams{},
@@ -135,7 +135,8 @@ gust::sim::Scenario<N> vehicle_hover_scenario(const SimVehicle& veh, const gust:
                            rate_hz,  // disturbance filter [Hz]
                            initial,
                            {},
-                           [p] { return std::make_unique<gust::sim::StepReference>(p, p, 0.0); }};
+                           [p] { return std::make_unique<gust::sim::StepReference>(p, p, 0.0); },
+                           {}};
   return s;
 }
 

@@ -3,6 +3,8 @@
 // any disturbance estimator, the reference (guidance or a step), any position controller and the
 // attitude controller at their own rates, through small interfaces. Fully deterministic for a
 // seed; every signal is kept in memory (for tests) and can be written as CSV with a header row.
+// Sensor faults (issue 15): Scenario::sensor_fault sees every new state-estimator output and may
+// corrupt it (a mocap glitch) or drop it (a dropout: the previous output stays the latest one).
 #pragma once
 
 #include <cmath>
@@ -162,6 +164,10 @@ struct Scenario {
   RigidBodyState<double> initial;
   std::function<void(Simulator<N>&)> add_disturbances;          ///< may be empty
   std::function<std::unique_ptr<ReferenceProvider>()> reference;  ///< required
+  /// Fault injection on the state-estimator output (may be empty): called with each new sample;
+  /// it may modify the sample, and returning false drops it (nobody sees it; the last delivered
+  /// sample stays current, as when an autopilot's output stops arriving).
+  std::function<bool(StateMeasurement&)> sensor_fault;
 };
 
 /// One logged sample (at the position-controller rate).
@@ -302,7 +308,10 @@ RunResult<N> run_scenario(const Scenario<N>& scenario, PositionController<double
     const double t = static_cast<double>(k) / rate;
     const auto& truth = sim.truth();
     sensor.record(t, truth.state);
-    if (k % div_sensor == 0) z = sensor.measure(t);
+    if (k % div_sensor == 0) {
+      StateMeasurement fresh = sensor.measure(t);
+      if (!scenario.sensor_fault || scenario.sensor_fault(fresh)) z = fresh;
+    }
     v_meas = truth.voltage + (scenario.imu.voltage_white > 0 ? scenario.imu.voltage_white * imu_rng.normal() : 0.0);
 
     if (estimator != nullptr && k % div_est == 0) {

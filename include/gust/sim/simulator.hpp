@@ -4,6 +4,9 @@
 // from the vehicle's rotor maps at the present battery voltage (paper §II-B), a battery that
 // sags under the rotors' electrical load, any number of disturbance modules evaluated at every
 // RK4 stage, and ground contact (the vehicle rests on the ground; landings end there).
+// Fault injection (issue 15, tests/sim/test_fault_scenarios.cpp): one rotor can lose a fraction
+// of its thrust from a given time on (Params::rotor_fault, a propeller chipped or a motor
+// weakening mid-flight); the ESC commands and the rotor maps the autopilot knows are unchanged.
 #pragma once
 
 #include <array>
@@ -40,6 +43,19 @@ struct MotorParams {
   }
 };
 
+/// One rotor producing only `efficiency` times the thrust (and drag torque) its map gives, from
+/// time t_on on; rotor < 0: no fault.
+struct RotorFault {
+  int rotor = -1;
+  double t_on = 0.0;        ///< [s]
+  double efficiency = 1.0;  ///< thrust factor in [0, 1] (0.7: 30 % thrust lost)
+  Validation validate() const {
+    Validation v("rotor_fault");
+    v.finite("t_on", t_on).in_range("efficiency", efficiency, 0.0, 1.0);
+    return v;
+  }
+};
+
 template <int N = 4>
 class Simulator {
  public:
@@ -55,9 +71,11 @@ class Simulator {
     bool ground_contact = true;
     double ground_height = 0.0;     ///< floor [m]
     double gear_height = 0.08;      ///< CoM height above the feet when landed [m]
+    RotorFault rotor_fault{};       ///< a rotor losing thrust mid-flight (off by default)
     Validation validate() const {
       Validation v("simulator");
-      v.merge(vehicle.validate()).merge(motors.validate()).merge(battery.validate());
+      v.merge(vehicle.validate()).merge(motors.validate()).merge(battery.validate()).merge(rotor_fault.validate());
+      v.require(rotor_fault.rotor < N, "rotor_fault.rotor", "must be < the number of rotors");
       v.in_range("truth_rate_hz", truth_rate_hz, 1000.0, 1e5).finite("ground_height", ground_height);
       v.non_negative("gear_height", gear_height);
       return v;
@@ -139,7 +157,8 @@ class Simulator {
     const double v = battery_.voltage();
     const double a = p_.motors.time_constant_s > 0.0 ? std::exp(-dt_ / p_.motors.time_constant_s) : 0.0;
     for (int i = 0; i < N; ++i) {
-      const double target = p_.vehicle.rotor_map[static_cast<std::size_t>(i)].thrust(truth_.command(i), v);
+      const double target =
+          rotor_efficiency(i) * p_.vehicle.rotor_map[static_cast<std::size_t>(i)].thrust(truth_.command(i), v);
       truth_.rotor_thrust(i) = target + (truth_.rotor_thrust(i) - target) * a;
     }
     update_rotor_torques(v);
@@ -186,6 +205,12 @@ class Simulator {
 
   /// Speed at the last touchdown [m/s] (0 if none).
   double touchdown_speed() const noexcept { return touchdown_speed_; }
+
+  /// Thrust factor of rotor i at the present time (Params::rotor_fault; 1 when healthy).
+  double rotor_efficiency(int i) const noexcept {
+    const RotorFault& f = p_.rotor_fault;
+    return i == f.rotor && truth_.t >= f.t_on ? f.efficiency : 1.0;
+  }
 
  private:
   static typename RigidBody<double>::Params body_params(const Params& p) {
