@@ -95,6 +95,17 @@ class MpcController final : public PositionController<Scalar> {
     return v;
   }
 
+  /// Replaces the SQP options (and with them the QP's) between calls, keeping the warm start
+  /// and the fallback plan: a retune in flight, or a test that makes the QP fail on purpose.
+  /// kInvalidArgument (nothing changed) when they do not validate; kInvalidConfig on a
+  /// controller that is not configured.
+  Status set_sqp_options(const SqpOptions<Scalar>& opt) noexcept {
+    if (!configured()) return Status::kInvalidConfig;
+    const Status s = solver_.set_options(opt);
+    if (s == Status::kOk) cfg_.sqp = opt;
+    return s;
+  }
+
   void set_clock(Clock clock, void* context = nullptr) noexcept {
     clock_ = clock;
     clock_context_ = context;
