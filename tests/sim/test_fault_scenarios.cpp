@@ -26,6 +26,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -567,13 +568,13 @@ class RandomGusts final : public gust::sim::Disturbance {
 /// path guidance at 1 m/s, with a 3–8 s hover at each.
 class WaypointTour final : public gust::sim::ReferenceProvider {
  public:
-  explicit WaypointTour(std::uint64_t seed) : seed_(seed) { reset(); }
+  WaypointTour(std::uint64_t seed, int* segments) : seed_(seed), segments_(segments) { reset(); }
   void reset() override {
     rng_ = gust::sim::Random::stream(seed_, 0x7017ull);
     at_ = Eigen::Vector3d(0, 0, kHoverZ);
     t_next_ = 0.0;  // the first segment is set by the first update()
     guidance_.set_speed(1.0);
-    segments = 0;
+    *segments_ = 0;
   }
   Status update(double t, const gust::RigidBodyState<double>& measured) override {
     if (t >= t_next_) {
@@ -582,15 +583,15 @@ class WaypointTour final : public gust::sim::ReferenceProvider {
       guidance_.reset();
       t_next_ = t + (next - at_).norm() / 1.0 + 3.0 + 5.0 * rng_.uniform();
       at_ = next;
-      ++segments;
+      ++*segments_;
     }
     return guidance_.update(measured.p_W);
   }
   const gust::ReferenceSource<double>& source() const override { return guidance_; }
-  int segments = 0;
 
  private:
   std::uint64_t seed_;
+  int* segments_;
   gust::sim::Random rng_{1};
   gust::PathGuidance<double> guidance_;
   Eigen::Vector3d at_;
@@ -633,11 +634,16 @@ class SoakEstimator final : public gust::sim::EstimatorAdapter<4> {
     const auto t0 = Clock::now();
     const Status s = ekf_.update(t, z, u, voltage);
     times.push_back(static_cast<float>(seconds_since(t0)));
+    if (!gust::is_ok(s)) {
+      ++by_status[static_cast<std::size_t>(s) % by_status.size()];
+      if (first_not_ok < 0.0) first_not_ok = t;
+    }
     const auto& P = ekf_.front_end().filter().covariance();
     if (!P.allFinite()) ++cov_not_finite;
     max_asym = std::max(max_asym, (P - P.transpose()).cwiseAbs().maxCoeff());
     if (llt_.compute(P).info() != Eigen::Success) ++cov_not_pd;
     max_trace = std::max(max_trace, P.trace());
+    if (t > 10.0) max_trace_steady = std::max(max_trace_steady, P.trace());
     const auto w = ekf_.estimate();
     if (!w.force_W.allFinite() || !w.torque_B.allFinite()) ++estimate_not_finite;
     if (w.valid) {
@@ -654,8 +660,10 @@ class SoakEstimator final : public gust::sim::EstimatorAdapter<4> {
   const gust::sim::Simulator<4>* sim() const { return sim_; }
 
   std::vector<float> times;
+  std::array<long, 32> by_status{};
+  double first_not_ok = -1.0;
   long calls = 0, valid_calls = 0, fault_calls = 0, cov_not_finite = 0, cov_not_pd = 0, estimate_not_finite = 0;
-  double max_trace = 0.0, max_asym = 0.0, force_err2 = 0.0, max_force_err = 0.0;
+  double max_trace = 0.0, max_trace_steady = 0.0, max_asym = 0.0, force_err2 = 0.0, max_force_err = 0.0;
 
  private:
   gust::sim::EkfEstimator ekf_;
@@ -712,12 +720,8 @@ inline void soak(const char* label, gust::PositionController<double>& controller
   };
   // The pack never empties in the soak: its state of charge is held by a huge capacity.
   s.sim.battery.capacity_Ah = 1e4;
-  WaypointTour* tour = nullptr;
-  s.reference = [&tour] {
-    auto r = std::make_unique<WaypointTour>(15);
-    tour = r.get();
-    return r;
-  };
+  int segments = 0;
+  s.reference = [&segments] { return std::make_unique<WaypointTour>(15, &segments); };
   SoakEstimator est(s.sim.vehicle, s.sensor);
   SoakController ctrl(controller, est);
   gust::sim::RunOptions opt;
@@ -730,13 +734,17 @@ inline void soak(const char* label, gust::PositionController<double>& controller
   const double drift_e = ce.back() / ce.front(), drift_c = cc.back() / cc.front();
   std::printf("soak %s: %.0f s simulated in %.0f s wall, %d waypoints; position error RMS %.2f cm, max %.1f cm (at %.0f s); "
               "controller %ld calls, %ld not ok, %ld non-finite; EKF %ld calls (%ld valid, %ld in fault), force error "
-              "RMS %.3f N, max %.3f N (vs the true disturbance); covariance: max trace %.4g, max asymmetry %.2g, "
+              "RMS %.3f N, max %.3f N (vs the true disturbance); covariance: max trace %.4g (%.4g after the first 10 s), max asymmetry %.2g, "
               "%ld not PD, %ld not finite; %ld non-finite estimates\n",
-              label, s.duration_s, wall, tour != nullptr ? tour->segments : -1, 100 * std::sqrt(ctrl.err2 / ctrl.calls),
+              label, s.duration_s, wall, segments, 100 * std::sqrt(ctrl.err2 / ctrl.calls),
               100 * ctrl.max_err, ctrl.t_max_err, ctrl.calls, ctrl.not_ok, ctrl.not_finite, est.calls, est.valid_calls,
               est.fault_calls, est.valid_calls > 0 ? std::sqrt(est.force_err2 / est.valid_calls) : 0.0,
-              est.max_force_err, est.max_trace, est.max_asym, est.cov_not_pd, est.cov_not_finite,
+              est.max_force_err, est.max_trace, est.max_trace_steady, est.max_asym, est.cov_not_pd, est.cov_not_finite,
               est.estimate_not_finite);
+  std::printf("soak %s: EKF front-end statuses other than ok:", label);
+  for (std::size_t i = 0; i < est.by_status.size(); ++i)
+    if (est.by_status[i] > 0) std::printf(" %s x %ld", gust::to_string(static_cast<Status>(i)), est.by_status[i]);
+  std::printf(" (first at %.2f s)\n", est.first_not_ok);
   std::printf("soak %s per-call time medians by 10 %% chunk [us]: EKF", label);
   for (double v : ce) std::printf(" %.1f", 1e6 * v);
   std::printf("; controller");
@@ -750,7 +758,14 @@ inline void soak(const char* label, gust::PositionController<double>& controller
   CHECK(est.max_trace < 1e3);
   CHECK(est.fault_calls == 0);
   CHECK(ctrl.max_err < 1.0);
-  CHECK(r.estimator_errors == 0);
+  // Non-ok front-end steps: only the outlier gate (kGated, by design: the 99.9 % gate on a
+  // sample at the edge of a gust), and rarely.
+  long not_ok_other = 0;
+  for (std::size_t i = 0; i < est.by_status.size(); ++i)
+    if (static_cast<Status>(i) != Status::kGated) not_ok_other += est.by_status[i];
+  CHECK(not_ok_other == 0);
+  CHECK(est.by_status[static_cast<std::size_t>(Status::kGated)] < est.calls / 1000);
+  CHECK(r.estimator_errors == est.by_status[static_cast<std::size_t>(Status::kGated)]);
   // A gross check only (the machine is shared): no per-call time growth by 3x or more.
   CHECK(drift_e < 3.0);
   CHECK(drift_c < 3.0);
