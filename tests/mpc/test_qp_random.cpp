@@ -289,6 +289,41 @@ TEST_CASE("QP: non-finite data report kNanInput, the solution stays finite", "[q
   }
 }
 
+// Found by tests/fuzz/fuzz_qp.cpp: rejected data (a NaN, crossed bounds, a NaN x0) returned
+// u = 0 even where the input box excludes 0; the solution's inputs now sit within every
+// consistent input bound whatever the status.
+TEST_CASE("QP: rejected data still return inputs within their consistent bounds", "[qp]") {
+  for (auto alg : {QpAlgorithm::kInteriorPoint, QpAlgorithm::kActiveSet}) {
+    INFO("algorithm " << gust::mpc::to_string(alg));
+    Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{4}, options_for(alg));
+    Solution sol(4);
+    Qp qp(4);
+    X x0;
+    make_instance(6, qp, x0);
+    for (int k = 0; k < 4; ++k) {
+      qp[k].u_lb.setConstant(2.2);
+      qp[k].u_ub.setConstant(9.3);
+    }
+    const int where = GENERATE(0, 1, 2);
+    Status expected = Status::kNanInput;
+    switch (where) {
+      case 0: qp[1].Q(0, 0) = kNanValue; break;
+      case 1: qp[2].u_lb(1) = 10.0, expected = Status::kInfeasible; break;  // crossed: [10, 9.3]
+      case 2: x0(0) = kNanValue; break;
+    }
+    INFO("case " << where);
+    CHECK(solver.solve(qp, x0, sol) == expected);
+    CHECK(sol.all_finite());
+    for (int k = 0; k < 4; ++k)
+      for (int i = 0; i < kNu; ++i) {
+        if (!(qp[k].u_lb(i) <= qp[k].u_ub(i))) continue;  // the crossed pair has no inside
+        INFO("u[" << k << "](" << i << ") = " << sol.u[static_cast<std::size_t>(k)](i));
+        CHECK(sol.u[static_cast<std::size_t>(k)](i) >= qp[k].u_lb(i));
+        CHECK(sol.u[static_cast<std::size_t>(k)](i) <= qp[k].u_ub(i));
+      }
+  }
+}
+
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);

@@ -135,6 +135,8 @@ class OcpQpSolver {
     if (status != Status::kOk) {
       sol.set_zero();
       if (x0.allFinite()) sol.x[0] = x0;
+      // Rejected data: zero inputs, moved into whichever input bounds are consistent.
+      if (qp_ != nullptr && qp_->configured() && qp_->horizon() == n_) clamp_consistent_inputs(*qp_, sol);
       sol.stats = QpStats<Scalar>{};
       sol.stats.status = status;
       has_guess_ = false;
@@ -230,6 +232,18 @@ class OcpQpSolver {
       const auto& st = qp[k];
       for (int i = 0; i < NU; ++i)
         u(i) = std::min(std::max(u(i), st.u_lb(i)), st.u_ub(i));  // bounds are never NaN (check_problem)
+    }
+  }
+
+  // project_inputs() for data that failed check_problem(): only the input bounds with
+  // lb <= ub (neither NaN nor crossed) are applied, so a rejected call still returns inputs
+  // within every bound that has a meaning (found by tests/fuzz/fuzz_qp.cpp).
+  void clamp_consistent_inputs(const Problem& qp, Solution& sol) const noexcept {
+    for (int k = 0; k < n_; ++k) {
+      auto& u = sol.u[static_cast<std::size_t>(k)];
+      const auto& st = qp[k];
+      for (int i = 0; i < NU; ++i)
+        if (st.u_lb(i) <= st.u_ub(i)) u(i) = std::min(std::max(u(i), st.u_lb(i)), st.u_ub(i));
     }
   }
 
