@@ -304,19 +304,25 @@ TEST_CASE("QP: rejected data still return inputs within their consistent bounds"
       qp[k].u_lb.setConstant(2.2);
       qp[k].u_ub.setConstant(9.3);
     }
-    const int where = GENERATE(0, 1, 2);
+    const int where = GENERATE(0, 1, 2, 3, 4);
+    constexpr double inf = std::numeric_limits<double>::infinity();
     Status expected = Status::kNanInput;
     switch (where) {
       case 0: qp[1].Q(0, 0) = kNanValue; break;
       case 1: qp[2].u_lb(1) = 10.0, expected = Status::kInfeasible; break;  // crossed: [10, 9.3]
       case 2: x0(0) = kNanValue; break;
+      // No finite value within [+inf, +inf] (nor x <= -inf): infeasible, and no input is
+      // ever moved to infinity (the fuzzer's second finding, on the fix of the first).
+      case 3: qp[2].u_lb(1) = qp[2].u_ub(1) = inf, expected = Status::kInfeasible; break;
+      case 4: qp[0].Q(0, 0) = kNanValue, qp[3].x_ub(1) = -inf; break;
     }
     INFO("case " << where);
     CHECK(solver.solve(qp, x0, sol) == expected);
     CHECK(sol.all_finite());
     for (int k = 0; k < 4; ++k)
       for (int i = 0; i < kNu; ++i) {
-        if (!(qp[k].u_lb(i) <= qp[k].u_ub(i))) continue;  // the crossed pair has no inside
+        const double lb = qp[k].u_lb(i), ub = qp[k].u_ub(i);
+        if (!(lb <= ub) || lb == inf || ub == -inf) continue;  // no finite value inside
         INFO("u[" << k << "](" << i << ") = " << sol.u[static_cast<std::size_t>(k)](i));
         CHECK(sol.u[static_cast<std::size_t>(k)](i) >= qp[k].u_lb(i));
         CHECK(sol.u[static_cast<std::size_t>(k)](i) <= qp[k].u_ub(i));

@@ -103,13 +103,18 @@ auto nonfinite_probe(const Eigen::MatrixBase<Derived>& m) {
   }
 }
 
-// Bounds may be infinite but not NaN, and lb <= ub; returns kNanInput, kInfeasible or kOk.
+// Bounds may be infinite but not NaN, and lb <= ub with some finite value between them (a
+// lower bound of +inf or an upper one of -inf admits none); returns kNanInput, kInfeasible or
+// kOk.
 template <typename Derived>
 Status check_bounds(const Eigen::MatrixBase<Derived>& lb, const Eigen::MatrixBase<Derived>& ub) {
   if constexpr (Derived::SizeAtCompileTime == 0) {
     return Status::kOk;
   } else {
-    if ((lb.array() <= ub.array()).all()) return Status::kOk;
+    using S = typename Derived::Scalar;
+    constexpr S inf = std::numeric_limits<S>::infinity();
+    if ((lb.array() <= ub.array()).all() && (lb.array() < inf).all() && (ub.array() > -inf).all())
+      return Status::kOk;
     if (lb.hasNaN() || ub.hasNaN()) return Status::kNanInput;
     return Status::kInfeasible;
   }
@@ -120,7 +125,7 @@ Status check_bounds(const Eigen::MatrixBase<Derived>& lb, const Eigen::MatrixBas
 /// Data check run by the solver before every solve (cheap, no allocation): kInvalidConfig for
 /// a problem built from invalid dims, kNanInput when data
 /// the QP reads is NaN/Inf (bounds may be +-inf), kInfeasible when a lower bound exceeds its
-/// upper bound, kInvalidArgument for negative slack penalties, kOk otherwise. Data that the QP
+/// upper bound or no finite value satisfies a bound (lb = +inf, ub = -inf), kInvalidArgument for negative slack penalties, kOk otherwise. Data that the QP
 /// never reads (x bounds of stage 0; A, B, b, R, S, r, D, u bounds of stage N) is not checked.
 template <typename Scalar, int NX, int NU, int NG>
 Status check_problem(const OcpQp<Scalar, NX, NU, NG>& qp) noexcept {

@@ -236,14 +236,16 @@ class OcpQpSolver {
   }
 
   // project_inputs() for data that failed check_problem(): only the input bounds with
-  // lb <= ub (neither NaN nor crossed) are applied, so a rejected call still returns inputs
+  // lb <= ub (neither NaN nor crossed) and a finite value between them are applied, so a rejected call still returns inputs
   // within every bound that has a meaning (found by tests/fuzz/fuzz_qp.cpp).
   void clamp_consistent_inputs(const Problem& qp, Solution& sol) const noexcept {
     for (int k = 0; k < n_; ++k) {
       auto& u = sol.u[static_cast<std::size_t>(k)];
       const auto& st = qp[k];
-      for (int i = 0; i < NU; ++i)
-        if (st.u_lb(i) <= st.u_ub(i)) u(i) = std::min(std::max(u(i), st.u_lb(i)), st.u_ub(i));
+      for (int i = 0; i < NU; ++i) {
+        const Scalar c = std::min(std::max(u(i), st.u_lb(i)), st.u_ub(i));
+        if (st.u_lb(i) <= st.u_ub(i) && std::isfinite(c)) u(i) = c;
+      }
     }
   }
 
