@@ -54,7 +54,7 @@ run() {  # run <target>
     -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$art" ${FUZZ_FLAGS:-} \
     "$corpus" "$here/seeds/$t" > "$log" 2>&1 || rc=$?
   echo "-- $t: exit $rc"
-  grep -E "^#[0-9]+ +DONE" "$log" | tail -1 || true
+  grep -E "DONE" "$log" | tail -1 || true
   grep -E "stat::number_of_executed_units|stat::average_exec_per_sec|stat::peak_rss_mb" "$log" || true
   grep -E "ERROR: |SUMMARY: |invariant violated|runtime error|Test unit written" "$log" | head -20 || true
   return "$rc"
