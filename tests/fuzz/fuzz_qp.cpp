@@ -4,7 +4,8 @@
 // bounds (finite, infinite, crossed, NaN), general rows hard or soft with their penalties, and
 // x0; then a cold solve, a shifted warm-started solve and, sometimes, a solve with new data.
 // Invariants after every solve, whatever the status: a valid status, a finite solution, and
-// inputs within their bounds whenever those bounds are consistent (lb ≤ ub, no NaN).
+// inputs within their bounds (to tol_ineq when kOk, exactly otherwise) whenever those bounds are consistent (lb ≤ ub, no NaN, some
+// finite value between them).
 // Run: tests/fuzz/run.sh qp.
 #include <cmath>
 #include <cstddef>
@@ -85,7 +86,10 @@ void fill_problem(gust_fuzz::Input& in, Qp& qp) {
   }
 }
 
-void check(const Qp& qp, const Solution& sol, gust::Status s) {
+// A kOk point meets its bounds to tol_ineq (solver.hpp); any other status returns inputs
+// projected onto them, exactly.
+void check(const Qp& qp, const Solution& sol, gust::Status s, double tol_ineq) {
+  const double tol = s == gust::Status::kOk ? tol_ineq : 0.0;
   GUST_FUZZ_CHECK(gust_fuzz::valid_status(s));
   GUST_FUZZ_CHECK(gust_fuzz::valid_status(sol.stats.status));
   if (!sol.all_finite()) {
@@ -100,14 +104,17 @@ void check(const Qp& qp, const Solution& sol, gust::Status s) {
     const auto& st = qp[k];
     for (int i = 0; i < NU; ++i) {
       const double lb = st.u_lb(i), ub = st.u_ub(i);
-      if (std::isnan(lb) || std::isnan(ub) || !(lb <= ub)) continue;
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      if (!(lb <= ub) || lb == inf || ub == -inf) continue;  // NaN, crossed, or no finite value inside
       const double u = sol.u[static_cast<std::size_t>(k)](i);
-      if (!(u >= lb - 1e-9 * (1.0 + std::abs(lb)) && u <= ub + 1e-9 * (1.0 + std::abs(ub))))
+      const double sl = std::isfinite(lb) ? tol * (1.0 + std::abs(lb)) : 0.0;
+      const double su = std::isfinite(ub) ? tol * (1.0 + std::abs(ub)) : 0.0;
+      if (!(u >= lb - sl && u <= ub + su))
         std::fprintf(stderr, "N=%d status=%s (stats %s, fallback %d) u[%d](%d)=%.17g bounds [%.17g, %.17g]\n",
                      qp.horizon(), gust::to_string(s), gust::to_string(sol.stats.status),
                      int(sol.stats.fallback), k, i, u, lb, ub);
-      GUST_FUZZ_CHECK(u >= lb - 1e-9 * (1.0 + std::abs(lb)));
-      GUST_FUZZ_CHECK(u <= ub + 1e-9 * (1.0 + std::abs(ub)));
+      GUST_FUZZ_CHECK(u >= lb - sl);
+      GUST_FUZZ_CHECK(u <= ub + su);
     }
   }
 }
@@ -139,12 +146,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (int i = 0; i < NX; ++i) x0(i) = in.real(0.0, 2.0);
   solver.prepare(qp);
   gust::Status s = solver.solve(x0, sol);
-  check(qp, sol, s);
+  check(qp, sol, s, o.tol_ineq);
   // A shifted warm start on the same data.
   solver.shift_warm_start();
   solver.prepare(qp);
   s = solver.solve(x0, sol);
-  check(qp, sol, s);
+  check(qp, sol, s, o.tol_ineq);
   // New data (possibly), warm-started from the last solution.
   if (!in.empty()) {
     if (in.flag()) fill_problem(in, qp);
@@ -152,7 +159,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     solver.set_warm_start(sol);
     solver.prepare(qp);
     s = solver.solve(x0, sol);
-    check(qp, sol, s);
+    check(qp, sol, s, o.tol_ineq);
   }
   return 0;
 }
