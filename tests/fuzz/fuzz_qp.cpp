@@ -119,6 +119,29 @@ void check(const Qp& qp, const Solution& sol, gust::Status s, double tol_ineq) {
   }
 }
 
+#ifdef GUST_FUZZ_DUMP
+template <class M>
+void dump_m(const char* name, int k, const M& m) {
+  std::printf("qp[%d].%s <<", k, name);
+  for (int i = 0; i < m.rows(); ++i)
+    for (int j = 0; j < m.cols(); ++j) std::printf("%s %.17g", i + j == 0 ? "" : ",", m(i, j));
+  std::printf(";\n");
+}
+void dump(const Qp& qp, const gust::Vec<double, NX>& x0, unsigned ob) {
+  std::printf("// N = %d, options byte 0x%02x\n", qp.horizon(), ob);
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    const auto& s = qp[k];
+    dump_m("Q", k, s.Q), dump_m("S", k, s.S), dump_m("R", k, s.R), dump_m("q", k, s.q), dump_m("r", k, s.r);
+    dump_m("A", k, s.A), dump_m("B", k, s.B), dump_m("b", k, s.b);
+    dump_m("x_lb", k, s.x_lb), dump_m("x_ub", k, s.x_ub), dump_m("u_lb", k, s.u_lb), dump_m("u_ub", k, s.u_ub);
+    dump_m("C", k, s.C), dump_m("D", k, s.D), dump_m("g_lb", k, s.g_lb), dump_m("g_ub", k, s.g_ub);
+    std::printf("qp[%d].soft[0] = %d;\n", k, int(s.soft[0]));
+    dump_m("Z_lb", k, s.Z_lb), dump_m("Z_ub", k, s.Z_ub), dump_m("z_lb", k, s.z_lb), dump_m("z_ub", k, s.z_ub);
+  }
+  dump_m("x0", -1, x0);
+}
+#endif
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -144,6 +167,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fill_problem(in, qp);
   gust::Vec<double, NX> x0;
   for (int i = 0; i < NX; ++i) x0(i) = in.real(0.0, 2.0);
+#ifdef GUST_FUZZ_DUMP  // -DGUST_FUZZ_DUMP: print the decoded problem (to write a regression test)
+  dump(qp, x0, ob);
+#endif
   solver.prepare(qp);
   gust::Status s = solver.solve(x0, sol);
   check(qp, sol, s, o.tol_ineq);

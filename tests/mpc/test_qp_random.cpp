@@ -330,6 +330,58 @@ TEST_CASE("QP: rejected data still return inputs within their consistent bounds"
   }
 }
 
+// Found by tests/fuzz/fuzz_qp.cpp (decoded with -DGUST_FUZZ_DUMP): dynamics with a -DBL_MAX
+// and a 2e182 entry make the active-set iterate NaN, and its refinement's max norm dropped the
+// NaN (std::max), so the solver returned kOk with u = NaN (residual check off). Now a NaN
+// residual fails the refinement: a finite solution whose inputs are within their bounds.
+TEST_CASE("QP: a NaN iterate is never reported as kOk", "[qp]") {
+  using Qp1 = gust::mpc::OcpQp<double, 3, 2, 1>;
+  Qp1 qp(1);
+  Eigen::Matrix<double, 3, 1> x0;
+  for (int k = 0; k <= 1; ++k) {
+    qp[k].x_ub.setZero();
+    qp[k].u_ub.setZero();
+  }
+  qp[0].g_ub.setZero();
+  qp[0].Q << 1.3726868966983854, 0.20970926317386329, -0.76301298290491104, 0.20970926317386329, 1.1779480688197761, 0.3988224845379591, -0.76301298290491104, 0.3988224845379591, 1.3697970823774337;
+  qp[0].R << 1.3625722692737579, -0.47643372416496277, -0.47643372416496277, 0.420417384935379;
+  qp[0].q << -0.203857421875, -0.711669921875, 2.218017578125;
+  qp[0].r << 0.343017578125, 0.538330078125;
+  qp[0].A << 0.85651855468750004, 0.169921875, 0.170379638671875, 0.16954650878906249, 1.169189453125, 0.17031555175781249, -1.7976931348623157e+308, 0.1190185546875, 2.0008278017521842e+182;
+  qp[0].B << 0.037353515625, -0.915771484375, 0.61151123046875, 0.570068359375, -0.934661865234375, 0;
+  qp[0].b << 0, 0, -0.4650115966796875;
+  qp[0].x_ub << 0, 0, 0;
+  qp[0].u_ub << 0, 0;
+  qp[1].Q << 9.9999999999999995e-07, 0, 0, 0, 0.22629910869693756, 0.44556976854801178, 0, 0.44556976854801178, 1.0956309751996993;
+  qp[1].R << 2.1695895956287385, -0.72340056300163269, -0.72340056300163269, 0.56589277250862124;
+  qp[1].q << -1.610107421875, 1.280517578125, -1.531982421875;
+  qp[1].r << 1.085205078125, 2.139892578125;
+  qp[1].A << 0.81198730468750002, -0.28645019531249999, -0.2742919921875, 0.18345336914062499, 1.1710205078125, -0.28039855957031251, 0, 0, 0;
+  qp[1].b << 0, -0.4686279296875, 0;
+  qp[1].x_ub << 0, 0, 0;
+  qp[1].u_ub << 0, 0;
+  qp[1].C << 0.999969482421875, 0.999969482421875, 0.999969482421875;
+  qp[1].D << 0.999969482421875, 0.999969482421875;
+  qp[1].g_lb << 9.99969482421875;
+  qp[1].g_ub << 9.99969482421875;
+  qp[1].soft[0] = true;
+  qp[1].Z_lb << 10.99969482421875;
+  qp[1].Z_ub << 10.99969482421875;
+  qp[1].z_lb << 19.99969482421875;
+  qp[1].z_ub << 19.99969482421875;
+  x0 << 1.99993896484375, 1.99993896484375, -1.87451171875;
+  Options o;
+  o.warm_start = false;
+  o.compute_residuals = false;  // options byte 0x10: active set, IPM fallback and polish on
+  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
+  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
+  const Status st = solver.solve(qp, x0, sol);
+  INFO("status " << gust::to_string(st) << ", u0 = " << sol.u[0].transpose());
+  CHECK(sol.all_finite());
+  CHECK(sol.u[0](0) <= 0.0);
+  CHECK(sol.u[0](1) <= 0.0);
+}
+
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);

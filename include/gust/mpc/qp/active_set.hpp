@@ -296,6 +296,14 @@ class ActiveSetQp {
   Stage& st(int k) noexcept { return st_[static_cast<size_t>(k)]; }
   const Stage& st(int k) const noexcept { return st_[static_cast<size_t>(k)]; }
   static bool finite(Scalar v) noexcept { return std::isfinite(v); }
+  // The refinement's max norm must keep a NaN (std::max and Eigen's default maxCoeff may drop
+  // it): a finite residual is what certifies a finite kOk solution (found by
+  // tests/fuzz/fuzz_qp.cpp: kOk with u = NaN).
+  template <class V>
+  static Scalar inf_norm(const V& v) noexcept {
+    return v.cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+  }
+  static Scalar max_nan(Scalar a, Scalar b) noexcept { return (a != a || b <= a) ? a : b; }
 
   Scalar row_rho(const typename Problem::Stage& d, int k, int j) const noexcept {
     if constexpr (NG > 0) {
@@ -747,7 +755,7 @@ class ActiveSetQp {
           gu_.noalias() += d.S.lazyProduct(r.x);
           gu_.noalias() += d.B.transpose().lazyProduct(r.pi);
           if constexpr (NG > 0) gu_.noalias() += d.D.transpose().lazyProduct(nu_g_);
-          res = std::max(res, gu_.template lpNorm<Eigen::Infinity>());
+          res = max_nan(res, inf_norm(gu_));
           r.lin_u = gu_;
         } else {
           r.lin_u.setZero();
@@ -760,7 +768,7 @@ class ActiveSetQp {
             gx_.noalias() += d.A.transpose().lazyProduct(r.pi);
           }
           if constexpr (NG > 0) gx_.noalias() += d.C.transpose().lazyProduct(nu_g_);
-          res = std::max(res, gx_.template lpNorm<Eigen::Infinity>());
+          res = max_nan(res, inf_norm(gx_));
           r.lin_x = gx_;
         } else {
           r.lin_x.setZero();
