@@ -49,6 +49,10 @@ void check(const Guidance& g, gust::Status s, gust_fuzz::Input& in) {
   if (!g.has_path()) return;
   GUST_FUZZ_CHECK(std::isfinite(g.length()) && g.length() >= 0.0);
   GUST_FUZZ_CHECK(std::isfinite(g.progress()) && g.progress() >= 0.0 && g.progress() <= g.length());
+  if (!(g.cross_track_error().allFinite() && std::isfinite(g.along_track_error())))
+    std::fprintf(stderr, "status %s, length %g, progress %g, e_cross (%g %g %g), e_along %g\n", gust::to_string(s),
+                 g.length(), g.progress(), g.cross_track_error()(0), g.cross_track_error()(1),
+                 g.cross_track_error()(2), g.along_track_error());
   GUST_FUZZ_CHECK(g.cross_track_error().allFinite() && std::isfinite(g.along_track_error()));
   check_reference(g, 0.0);
   check_reference(g, 0.1 * in.range(1, 40));
@@ -102,6 +106,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const int n = in.range(1, 20);  // a few updates walking towards p
         for (int k = 0; k < n; ++k) {
           s = g.update(p);
+          if (!(g.cross_track_error().allFinite())) std::fprintf(stderr, "update(%g %g %g)\n", p(0), p(1), p(2));
           check(g, s, in);
           p += 0.05 * g.reference_at(0.0).v_W;
           if (!p.allFinite()) break;

@@ -195,22 +195,32 @@ class PathGuidance final : public ReferenceSource<Scalar> {
 
   /// Projects the vehicle position onto [s, s + search_window] of the path and advances the
   /// progress to the closest point (earliest one on ties). Returns kNotInitialized without a
-  /// path, kNanInput for a non-finite position (progress and errors unchanged).
+  /// path, kNanInput for a non-finite position, kInvalidArgument for one so far away that its
+  /// errors overflow (progress and errors unchanged in both cases).
   Status update(const Vec3<Scalar>& p_W) noexcept {
     if (!configured_) return Status::kInvalidConfig;
     if (!has_path()) return Status::kNotInitialized;
     if (!all_finite(p_W)) return Status::kNanInput;
-    if (!holding_) {
-      s_ = project(p_W, s_, std::min(length_, s_ + cfg_.search_window));
-      if (length_ - s_ <= cfg_.arrival_distance) {
-        s_ = length_;
-        holding_ = true;
+    Scalar s = s_;
+    bool holding = holding_;
+    if (!holding) {
+      s = project(p_W, s_, std::min(length_, s_ + cfg_.search_window));
+      if (length_ - s <= cfg_.arrival_distance) {
+        s = length_;
+        holding = true;
       }
     }
-    const PathPoint<Scalar> c = point_at(s_);
+    const PathPoint<Scalar> c = point_at(s);
     const Vec3<Scalar> e = p_W - c.p_W;
-    e_along_ = e.dot(c.tangent_W);
-    e_cross_.noalias() = e - e_along_ * c.tangent_W;
+    const Scalar e_along = e.dot(c.tangent_W);
+    const Vec3<Scalar> e_cross = e - e_along * c.tangent_W;
+    // A position so far away (1e300 m) that its error overflows: rejected, nothing changed
+    // (found by tests/fuzz/fuzz_guidance.cpp: kOk with NaN errors).
+    if (!is_finite(e_along) || !all_finite(e_cross)) return Status::kInvalidArgument;
+    s_ = s;
+    holding_ = holding;
+    e_along_ = e_along;
+    e_cross_ = e_cross;
     update_phase();
     return Status::kOk;
   }
