@@ -464,22 +464,24 @@ TEST_CASE("float guidance follows a rounded path", "[control][guidance][float]")
   }
 }
 
-// Found by tests/fuzz/fuzz_guidance.cpp: update() at 1e300 m returned kOk with NaN/inf errors
-// (the along-track error overflowed); such a position is now rejected, nothing changed.
+// Found by tests/fuzz/fuzz_guidance.cpp: update() far out along a diagonal path returned kOk
+// with inf/NaN errors (e·t overflowed); such a position is now rejected, nothing changed.
 TEST_CASE("a position whose errors overflow is rejected", "[control][guidance]") {
-  for (int n : {1, 2}) {
-    INFO(n << " waypoint(s)");
-    G g;
-    const V wp[2] = {V(0, 0, 1), V(3, 0, 1)};
-    REQUIRE(g.set_path(wp, n) == gust::Status::kOk);
-    REQUIRE(g.update(V(0.5, 0.2, 1)) == gust::Status::kOk);
-    const double s = g.progress();
-    const V e = g.cross_track_error();
-    CHECK(g.update(V(1e300, 1e300, 1e300)) == gust::Status::kInvalidArgument);
-    CHECK(g.cross_track_error().allFinite());
-    CHECK(std::isfinite(g.along_track_error()));
-    CHECK(g.progress() == s);
-    CHECK((g.cross_track_error() - e).norm() == 0.0);
-    CHECK(g.reference_at(0.0).p_W.allFinite());
-  }
+  const double big = std::numeric_limits<double>::max();
+  G g;
+  const V wp[2] = {V(0, 0, 1), V(3, 3, 1)};
+  REQUIRE(g.set_path(wp, 2) == gust::Status::kOk);
+  REQUIRE(g.update(V(0.5, 0.2, 1)) == gust::Status::kOk);
+  const double s = g.progress();
+  const V e = g.cross_track_error();
+  const double ea = g.along_track_error();
+  CHECK(g.update(V(big, big, 1)) == gust::Status::kInvalidArgument);
+  CHECK(g.progress() == s);
+  CHECK(g.cross_track_error() == e);
+  CHECK(g.along_track_error() == ea);
+  CHECK(g.reference_at(0.0).p_W.allFinite());
+  // Far, but not overflowing: accepted, finite errors.
+  CHECK(g.update(V(1e300, 1e300, 1e300)) == gust::Status::kOk);
+  CHECK(g.cross_track_error().allFinite());
+  CHECK(std::isfinite(g.along_track_error()));
 }
