@@ -382,6 +382,71 @@ TEST_CASE("QP: a NaN iterate is never reported as kOk", "[qp]") {
   CHECK(sol.u[0](1) <= 0.0);
 }
 
+// Found by tests/fuzz/fuzz_qp.cpp: with the residual check off, the active set's kOk (which
+// certifies stationarity only) returned u0 = -5.7e8 for the bounds [0.21, 1.68] on dynamics with
+// a -8.5e38 entry. Without the residual check the solver now checks the input box of a kOk
+// point itself, and a point outside it is reported (kMaxIter) and projected.
+TEST_CASE("QP: without the residual check a kOk point is within its input box", "[qp]") {
+  using Qp1 = gust::mpc::OcpQp<double, 3, 2, 1>;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Qp1 qp(1);
+  Eigen::Matrix<double, 3, 1> x0;
+  qp[0].Q << 1.3726868966983854, -0.12054453045129776, -0.20108252391219139, -0.12054453045129776, 0.54328760666942599, 0.046362582594156265, -0.20108252391219139, 0.046362582594156265, 1.7788094754720329;
+  qp[0].S << 0, 0, 0, 0, 0, 0;
+  qp[0].R << 1.7272479857707619, 0.72664385288953781, 0.72664385288953781, 1.7233299817813783;
+  qp[0].q << 2.838592529296875, -4.617919921875, 4.36309814453125;
+  qp[0].r << -4.822540283203125, 2.816619873046875;
+  qp[0].A << 1.170196533203125, 0.169097900390625, 0.16884155273437498, 0.17063598632812499, 1.1705810546875, 0.16966552734374998, 0.16945495605468749, -8.5136195322684168e+38, 1.1690155029296876;
+  qp[0].B << 0.5634765625, 0.56549072265625, 0.000152587890625, 0.395416259765625, -0.315338134765625, -0.61981201171875;
+  qp[0].b << 0.1700897216796875, -0.40228271484375, -0.462127685546875;
+  qp[0].x_lb << -kInf, -kInf, -kInf;
+  qp[0].x_ub << 1.566741943359375, 0.795166015625, 0.3009033203125;
+  qp[0].u_lb << -kInf, 0.2109375;
+  qp[0].u_ub << 1.56280517578125, 1.67626953125;
+  qp[0].C << 0, 0, 0;
+  qp[0].D << 0, 0;
+  qp[0].g_lb << -kInf;
+  qp[0].g_ub << 0;
+  qp[0].soft[0] = false;
+  qp[0].Z_lb << 0;
+  qp[0].Z_ub << 0;
+  qp[0].z_lb << 0;
+  qp[0].z_ub << 0;
+  qp[1].Q << 9.9999999999999995e-07, 0, 0, 0, 9.9999999999999995e-07, 0, 0, 0, 9.9999999999999995e-07;
+  qp[1].S << 0, 0, 0, 0, 0, 0;
+  qp[1].R << 9.9999999999999995e-07, 0, 0, 9.9999999999999995e-07;
+  qp[1].q << 0, 0, 0;
+  qp[1].r << 0, 0;
+  qp[1].A << 0, 0, 0, 0, 1.2854248046875001, 0.1893310546875, -0.20676269531249999, -0.038012695312499997, 1.2807373046874999;
+  qp[1].B << -0.243896484375, -0.884521484375, -0.782958984375, -0.322021484375, 0.256103515625, -0.306396484375;
+  qp[1].b << 0.1085205078125, 0.2139892578125, -0.3133544921875;
+  qp[1].x_lb << -kInf, -kInf, -kInf;
+  qp[1].x_ub << kInf, 1.0000000000000001e+300, 1.799652099609375;
+  qp[1].u_lb << -kInf, -2.140625;
+  qp[1].u_ub << 1.563446044921875, 1.57470703125;
+  qp[1].C << 0.762359619140625, -0.53125, 0.043670654296875;
+  qp[1].D << 0.512664794921875, -0.86309814453125;
+  qp[1].g_lb << -kInf;
+  qp[1].g_ub << 1.566925048828125;
+  qp[1].soft[0] = false;
+  qp[1].Z_lb << 0;
+  qp[1].Z_ub << 0;
+  qp[1].z_lb << 0;
+  qp[1].z_ub << 0;
+  x0 << 0.19970703125, 0.80908203125, -0.30029296875;
+  Options o;
+  o.warm_start = false;
+  o.compute_residuals = false;  // options byte 0x10: active set, IPM fallback and polish on
+  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
+  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
+  const Status st = solver.solve(qp, x0, sol);
+  INFO("status " << gust::to_string(st) << ", u0 = " << sol.u[0].transpose());
+  CHECK(sol.all_finite());
+  CHECK(sol.u[0](0) <= qp[0].u_ub(0));
+  CHECK(sol.u[0](1) >= qp[0].u_lb(1));
+  CHECK(sol.u[0](1) <= qp[0].u_ub(1));
+}
+
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);

@@ -178,6 +178,10 @@ class OcpQpSolver {
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
     }
+    // Without the residual check nothing independent certifies a kOk point, and the active
+    // set's kOk certifies stationarity only: on extreme data (dynamics of 1e38) it returned u
+    // far outside the box (found by tests/fuzz/fuzz_qp.cpp). The box, at least, is checked.
+    if (status == Status::kOk && !opt_.compute_residuals && !inputs_within_box(qp, sol)) status = Status::kMaxIter;
     // Only hard input bounds (lb <= ub, checked) and the dynamics: feasible whatever the data,
     // so an interior point "infeasible" verdict is the rounding of huge data (a reference 1e8 m
     // away) and is reported as the iteration limit it is. Checked on this failure path only.
@@ -222,6 +226,21 @@ class OcpQpSolver {
       if ((st.x_lb.array() > -inf).any() || (st.x_ub.array() < inf).any()) return false;
       for (int j = 0; j < NG; ++j)
         if (!st.soft[static_cast<std::size_t>(j)] && (st.g_lb(j) > -inf || st.g_ub(j) < inf)) return false;
+    }
+    return true;
+  }
+
+  // Every input within its bounds to tol_ineq relative to the bound (a NaN input is not).
+  bool inputs_within_box(const Problem& qp, const Solution& sol) const noexcept {
+    for (int k = 0; k < n_; ++k) {
+      const auto& u = sol.u[static_cast<std::size_t>(k)];
+      const auto& st = qp[k];
+      for (int i = 0; i < NU; ++i) {
+        const Scalar lb = st.u_lb(i), ub = st.u_ub(i);
+        const Scalar sl = std::isfinite(lb) ? opt_.tol_ineq * (Scalar(1) + std::abs(lb)) : Scalar(0);
+        const Scalar su = std::isfinite(ub) ? opt_.tol_ineq * (Scalar(1) + std::abs(ub)) : Scalar(0);
+        if (!(u(i) >= lb - sl && u(i) <= ub + su)) return false;
+      }
     }
     return true;
   }
