@@ -447,6 +447,75 @@ TEST_CASE("QP: without the residual check a kOk point is within its input box", 
   CHECK(sol.u[0](1) <= qp[0].u_ub(1));
 }
 
+// Found by tests/fuzz/fuzz_qp.cpp: with the residual check off, an active-set kOk was taken as
+// finite without looking, and its states were not. Without the residual check the solution is
+// now checked (and a refused one zeroed), so whatever the status the solution is finite.
+TEST_CASE("QP: without the residual check a kOk solution is checked for finiteness", "[qp]") {
+  using Qp1 = gust::mpc::OcpQp<double, 3, 2, 1>;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Qp1 qp(1);
+  Eigen::Matrix<double, 3, 1> x0;
+  qp[0].Q << 1.1513641574343889, 0.151363157434389, 0, 0.151363157434389, 1.1513641574343889, 0, 0, 0, 9.9999999999999995e-07;
+  qp[0].S << 0, 0, 0, 0, 0, 0;
+  qp[0].R << 9.9999999999999995e-07, 0, 0, 9.9999999999999995e-07;
+  qp[0].q << -0, -0, -0;
+  qp[0].r << -0, -0;
+  qp[0].A << -0, -0, -0, -0, 1.1376403808593749, 0.13764038085937499, 0.13764038085937499, 0.13764038085937499, 1.0411712646484375;
+  qp[0].B << 0.137237548828125, 0.137237548828125, -0.38873291015625, -0.8465576171875, -0.201263427734375, 0.567108154296875;
+  qp[0].b << 0.2914276123046875, -0.1683502197265625, 0.4830474853515625;
+  qp[0].x_lb << -0, -0, -0;
+  qp[0].x_ub << kInf, kInf, kInf;
+  qp[0].u_lb << -0, -0;
+  qp[0].u_ub << kInf, kInf;
+  qp[0].C << -0, -0, -0;
+  qp[0].D << -0, -0;
+  qp[0].g_lb << 1.7976931348623157e+308;
+  qp[0].g_ub << kInf;
+  qp[0].soft[0] = true;
+  qp[0].Z_lb << -0;
+  qp[0].Z_ub << -0;
+  qp[0].z_lb << -0;
+  qp[0].z_ub << -0;
+  qp[1].Q << 9.9999999999999995e-07, 0, 0, 0, 9.9999999999999995e-07, 0, 0, 0, 9.9999999999999995e-07;
+  qp[1].S << 0, 0, 0, 0, 0, 0;
+  qp[1].R << 9.9999999999999995e-07, 0, 0, 9.9999999999999995e-07;
+  qp[1].q << -0, -0, -0;
+  qp[1].r << -0, -0;
+  qp[1].A << -0, -0, -0, -0, 0.71647033691406259, -0, 0.18986206054687499, 0.17054443359374999, 1.1816497802734376;
+  qp[1].B << 0.67401123046875, -0.203155517578125, 0.999969482421875, 0.137237548828125, 0.137237548828125, -0;
+  qp[1].b << -0, -0, -0.4725494384765625;
+  qp[1].x_lb << -0.86602783203125, -0.862762451171875, -0.862762451171875;
+  qp[1].x_ub << kInf, kInf, kInf;
+  qp[1].u_lb << -0.862762451171875, -0.862762451171875;
+  qp[1].u_ub << kInf, kInf;
+  qp[1].C << 0.137237548828125, 0.137237548828125, 0.137237548828125;
+  qp[1].D << 0.137237548828125, 0.137237548828125;
+  qp[1].g_lb << -0.862762451171875;
+  qp[1].g_ub << kInf;
+  qp[1].soft[0] = true;
+  qp[1].Z_lb << 2.37237548828125;
+  qp[1].Z_ub << 2.37237548828125;
+  qp[1].z_lb << 0.54901123046875;
+  qp[1].z_ub << 14.5880126953125;
+  x0 << 0.9176025390625, 0.9176025390625, 0.9176025390625;
+  Options o;  // options byte 0x72 of the fuzz input
+  o.warm_start = true;
+  o.compute_residuals = false;
+  o.max_iter_active_set = 3;
+  o.max_iter_ipm = 9;
+  o.max_iter_alm = 2;
+  o.max_refinement = 3;
+  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
+  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
+  Status st = solver.solve(qp, x0, sol);
+  INFO("first solve: " << gust::to_string(st));
+  CHECK(sol.all_finite());
+  solver.shift_warm_start();
+  st = solver.solve(qp, x0, sol);
+  INFO("shifted warm start: " << gust::to_string(st));
+  CHECK(sol.all_finite());
+}
+
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);

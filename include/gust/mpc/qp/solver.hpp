@@ -163,8 +163,10 @@ class OcpQpSolver {
     } else {
       status = interior_point(qp, x0, sol);
     }
-    // The active-set method's kOk (with its residual check) already implies a finite solution.
-    const bool known_finite = status == Status::kOk && !sol.stats.fallback &&
+    // The active-set method's kOk, confirmed by the residual check below, implies a finite
+    // solution; without that check the solution is checked here (fuzz_qp: a kOk whose states
+    // were not finite, residual check off).
+    const bool known_finite = status == Status::kOk && !sol.stats.fallback && opt_.compute_residuals &&
                               opt_.algorithm == QpAlgorithm::kActiveSet && opt_.max_refinement >= 0;
     if (!known_finite && !sol.all_finite()) {
       sol.set_zero();
@@ -177,6 +179,12 @@ class OcpQpSolver {
       // A solver never claims kOk above its tolerances (the algorithms' own tests use their
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
+      // A point the residual check refused was not known to be finite after all.
+      if (known_finite && status != Status::kOk && !sol.all_finite()) {
+        sol.set_zero();
+        sol.x[0] = x0;
+        kkt_.evaluate(qp, x0, sol);
+      }
     }
     // Without the residual check nothing independent certifies a kOk point, and the active
     // set's kOk certifies stationarity only: on extreme data (dynamics of 1e38) it returned u
