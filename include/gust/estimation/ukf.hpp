@@ -1,31 +1,13 @@
 // Generic unscented Kalman filter Ukf<Model> on a manifold (paper §III-B: the standard UKF
 // equations of Simon 2006 / Julier & Uhlmann, with the attitude handled as in Crassidis &
 // Markley 2003 and Tagliabue et al. 2017: the mean lives on the manifold, sigma points are
-// x̄ ⊞ δ_i with δ_i in the tangent chart, and the propagated points are compared with
-// boxminus against the propagated centre point). Compile-time dimensions, fixed-size storage,
-// no virtual calls; the model concept is in gust/estimation/filter_model.hpp.
-//
-// Scaled unscented transform (van der Merwe), N = tangent dimension:
-//   λ = α²(N + κ) − N,  γ = √(N + λ),  δ_{±j} = ±γ L_j  (L Lᵀ = P, Cholesky),
-//   w_m0 = λ/(N + λ),  w_c0 = w_m0 + 1 − α² + β,  w_j = 1/(2(N + λ))   (precomputed).
-// Prediction: Y_i = f(x̄ ⊞ δ_i), d_i = Y_i ⊟ Y_0, d̄ = Σ w_m d_i, x̄⁺ = Y_0 ⊞ d̄,
-//   P⁺ = Σ w_c (d_i − d̄)(d_i − d̄)ᵀ + Q.
-//
-// Linear-substructure hook (optional, exact): when the model declares kNonlinearIndices and
-// the transition is affine with a state-independent matrix B in all other tangent coordinates
-// (l), and propagate_linear_covariance() returns B C Bᵀ, the prediction uses only the 2n + 1
-// sigma points that move the n nonlinear coordinates. With the Cholesky factor taken in the
-// order [nonlinear, linear], the other 2l sigma points leave the nonlinear coordinates at the
-// mean, so their outputs are Y_0 + B(±γ L_c,j) and their contribution has the closed form
-//   2 l w d̄ d̄ᵀ + B C Bᵀ,  C = P_ll − P_ln P_nn⁻¹ P_nl  (the conditional covariance),
-// which is what the full transform with that factor computes, at a fraction of the cost.
-//
-// Updates: selection measurements with diagonal R use the same sequential scalar update as
-// the EKF (the unscented transform of a linear function is exact, so this is the UKF update);
-// other measurements use the unscented transform (sigma points regenerated from the
-// predicted x̄, P) with a Cholesky solve for the gain and P⁺ = P − K S Kᵀ.
-// Initialisation, resets, the covariance buffers and the end of a prediction are shared with
-// Ekf<Model> in gust/estimation/detail/filter_core.hpp.
+// x̄ ⊞ δ_i in the tangent chart, and propagated points are compared with boxminus against the
+// propagated centre point). Scaled unscented transform (van der Merwe); an optional, exact
+// linear-substructure hook that propagates only the sigma points of the nonlinear coordinates;
+// selection measurements use the EKF's sequential scalar update (exact for a linear function).
+// docs/estimation.md §3.3–3.4 derives both. Compile-time dimensions, fixed-size storage, no
+// virtual calls; the model concept is in gust/estimation/filter_model.hpp, the bookkeeping
+// shared with Ekf<Model> in gust/estimation/detail/filter_core.hpp.
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// The MPC's least-squares cost pieces (paper §IV-D, eq. (6)): the state and input references
+// The MPC's least-squares cost pieces (paper §IV-D, eq. (4)): the state and input references
 // of one horizon stage from the guidance (position, velocity and the steady-state attitude and
 // thrust that produce the reference acceleration under gravity, drag and the external force),
 // and the terminal weight P from the discrete algebraic Riccati equation of the hover
