@@ -93,7 +93,8 @@ void check(const Qp& qp, const Solution& sol, gust::Status s, double tol_ineq) {
   GUST_FUZZ_CHECK(gust_fuzz::valid_status(s));
   GUST_FUZZ_CHECK(gust_fuzz::valid_status(sol.stats.status));
   if (!sol.all_finite()) {
-    std::fprintf(stderr, "N=%d status=%s fallback %d, u:", qp.horizon(), gust::to_string(s), int(sol.stats.fallback));
+    std::fprintf(stderr, "N=%d status=%s (algorithm %d) fallback %d, u:", qp.horizon(), gust::to_string(s),
+                 int(sol.stats.algorithm), int(sol.stats.fallback));
     for (int k = 0; k < qp.horizon(); ++k)
       std::fprintf(stderr, " [%g %g] in [%g %g]x[%g %g]", sol.u[k](0), sol.u[k](1), qp[k].u_lb(0), qp[k].u_ub(0),
                    qp[k].u_lb(1), qp[k].u_ub(1));

@@ -516,6 +516,46 @@ TEST_CASE("QP: without the residual check a kOk solution is checked for finitene
   CHECK(sol.all_finite());
 }
 
+// Found by tests/fuzz/fuzz_qp.cpp: a kOk whose slack was +inf. A soft row far outside its
+// bound with a zero penalty has a finite optimal slack (here 1.8e308), but rho a overflowed
+// in the slack's formula, and the slacks are not part of the residual that certifies a kOk.
+TEST_CASE("QP: a soft row far outside its bound gives a finite slack", "[qp]") {
+  using Qp1 = gust::mpc::OcpQp<double, 3, 2, 1>;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (const double Z : {0.0, 1.0}) {
+    Qp1 qp(1);
+    for (int k = 0; k <= 1; ++k) {
+      qp[k].Q.setIdentity();
+      qp[k].R.setIdentity();
+      qp[k].A.setIdentity();
+      qp[k].B.setConstant(0.1);
+      qp[k].u_lb.setConstant(-1.0);
+      qp[k].u_ub.setConstant(1.0);
+      qp[k].C.setZero();
+      qp[k].D.setZero();
+    }
+    qp[1].g_lb << std::numeric_limits<double>::max();  // 0 >= 1.8e308, softly
+    qp[1].g_ub << kInf;
+    qp[1].soft[0] = true;
+    qp[1].Z_lb << Z;
+    qp[1].Z_ub << Z;
+    qp[1].z_lb << 0.0;
+    qp[1].z_ub << 0.0;
+    Eigen::Matrix<double, 3, 1> x0(0.5, -0.5, 0.2);
+    for (const auto algorithm : {gust::mpc::QpAlgorithm::kActiveSet, gust::mpc::QpAlgorithm::kInteriorPoint}) {
+      Options o;
+      o.algorithm = algorithm;
+      gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
+      gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
+      const Status st = solver.solve(qp, x0, sol);
+      INFO("Z = " << Z << ", algorithm " << int(algorithm) << ": " << gust::to_string(st) << ", slack "
+                  << sol.s_lb[1](0));
+      CHECK(sol.all_finite());
+      if (st == Status::kOk && Z == 0.0) CHECK(sol.s_lb[1](0) == Approx(std::numeric_limits<double>::max()));
+    }
+  }
+}
+
 TEST_CASE("QP: data the QP never reads is not checked", "[qp]") {
   Solver solver(gust::mpc::QpDims<kNx, kNu, kNg>{3});
   Solution sol(3);

@@ -225,10 +225,12 @@ class ActiveSetQp {
     stats.alm_iterations = outer;
     stats.iterations = newton + 1;
     if (!refine(stats)) return fail(sol, finite(stats.res_stat) ? Status::kMaxIter : Status::kQpFailure);
-    fill_solution(sol);
     // A finite stationarity residual (refine) involves every x_k (k >= 1), u_k, pi_k and
-    // multiplier, and the slacks follow from finite row values: the solution is finite, and
-    // the separate finiteness pass (~11 k instructions at N = 20) is only needed without it.
+    // multiplier, so the full finiteness pass is only needed without it. The slacks are not in
+    // the residual: a finite row far outside a soft bound can still overflow its slack
+    // (fuzz_qp: a row bound of 1.8e308 with a zero penalty), so they are checked here.
+    if (opt_.max_refinement >= 0 && !slacks_finite()) return fail(sol, Status::kQpFailure);
+    fill_solution(sol);
     if (opt_.max_refinement < 0 && !sol.all_finite()) return fail(sol, Status::kQpFailure);
     return finish(sol, Status::kOk);
   }
@@ -316,6 +318,13 @@ class ActiveSetQp {
   // Iterative refinement of the final Newton point (see the definition); false when the
   // stationarity residual stays above tol_stat.
   bool refine(QpStats<Scalar>& stats) noexcept;
+
+  bool slacks_finite() const noexcept {
+    bool ok = true;
+    if constexpr (NG > 0)
+      for (const Stage& s : st_) ok = ok && s.slack[0].allFinite() && s.slack[1].allFinite();
+    return ok;
+  }
 
   void fill_solution(Solution& sol) const noexcept {
     int active = 0;
