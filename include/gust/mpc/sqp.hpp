@@ -1,24 +1,12 @@
 // gust's multiple-shooting Gauss–Newton SQP for the MPC's NLP (ocp.hpp), on gust's structured
-// QP solver (qp/). Two modes (options.hpp):
-//  - real-time iteration (Diehl's RTI): prepare(data) linearises around the (shifted) previous
-//    solution — RK4 gaps and exact sensitivities, cost gradients, bounds and soft rows as the
-//    stage data of the QP in the step Δw — and lets the QP factorise; feedback(x̂_0) is the QP's
-//    forward sweep with Δx_0 = x̂_0 − x_0, after which the full step is taken;
-//  - full SQP: the same QP per iteration with Δx_0 = 0 (x_0 = x̂_0 is set first), an ℓ1 exact-
-//    penalty merit φ = J + μ Σ‖gap_k‖₁ with Armijo backtracking, multipliers blended with the
-//    step, terminating when the NLP's KKT residuals (stationarity, gaps, inequality
-//    feasibility, dual feasibility, complementarity) fall below the tolerances.
-// The cost is linear least squares and the soft rows are linear, so the Gauss–Newton Hessian
-// (2Q, 2R, 2P, the slacks' 2 w_quad) is the exact Hessian of the cost, constant, and written
-// once; the linear constraints (input box, soft rows with their slacks) hold at every iterate,
-// so only the shooting gaps enter the merit. The NLP's KKT residual at an iterate equals the QP's
-// KKT residual at the zero step with the current multipliers, so the QP's own evaluator is
-// reused for it.
-// Robustness: non-finite input, a failed QP, or (full SQP) no convergence within the limits
-// return that status; the output then is the last accepted solution advanced by its age
-// (FallbackKind::kShiftedPrevious) or, when none is left, level hover. Nothing allocates after
-// construction; every loop is bounded by the options' iteration limits. Nothing throws: a solver
-// built from an invalid configuration (validate()) runs nothing and returns kInvalidConfig.
+// QP solver (qp/), in two modes (options.hpp): real-time iteration (Diehl's RTI: prepare(data)
+// linearises around the shifted previous solution and lets the QP factorise; feedback(x̂_0) is
+// the QP's forward sweep, then the full step), and full SQP (solve(): an ℓ1 exact-penalty
+// line search until the NLP's KKT residuals meet the tolerances). The QP of a step is built in
+// detail/sqp_linearize.hpp, the full SQP's iteration in detail/sqp_globalization.hpp.
+// Non-finite input, a failed QP or no convergence return that status with a defined fallback
+// output (the last solution advanced by its age, or level hover). Nothing allocates after
+// construction and nothing throws; docs/mpc.md ("The SQP") walks through it.
 #pragma once
 
 #include <algorithm>
@@ -219,51 +207,7 @@ class SqpSolver {
   // Full SQP.
 
   /// Solves the NLP for `data` from x̂_0 = x0 (warm-started from the current iterate).
-  Status solve(const Data& data, const VecX& x0) noexcept {
-    if (!configured()) return invalid_config();
-    sol_.stats = Stats{};
-    prepared_ = nullptr;
-    if (!data.configured()) return fallback(Status::kInvalidConfig, x0);
-    if (data.horizon() != n_) return fallback(Status::kInvalidArgument, x0, &data);
-    if (!x0.allFinite() || !data.all_finite()) return fallback(Status::kNanInput, x0, &data);
-    if (!initialized_) initialize(data, x0);
-    if (!initialized_) return fallback(Status::kNanDetected, x0, &data);
-    sol_.x[0] = x0;
-    clamp_inputs();
-    compute_slacks(data);
-    mu_ = Scalar(0);
-    Status status = Status::kOk;
-    for (int it = 0;; ++it) {
-      if (!linearize(data)) return fallback(Status::kNanDetected, x0, &data);
-      evaluate_kkt();
-      if (converged()) {
-        sol_.stats.converged = true;
-        break;
-      }
-      if (it >= opt_.max_iter) {
-        status = Status::kMaxIter;
-        break;
-      }
-      const Status qs = qp_solver_.solve(qp_, VecX::Zero(), qp_sol_);
-      sol_.stats.qp_status = qs;
-      sol_.stats.qp_iterations += qp_sol_.stats.iterations;
-      sol_.stats.iterations = it + 1;
-      if (qs != Status::kOk) return fallback(Status::kQpFailure, x0, &data);
-      const Status ls = line_search(data);
-      if (ls != Status::kOk) {
-        status = ls;
-        break;
-      }
-    }
-    sol_.stats.merit_penalty = mu_;
-    if (status != Status::kOk) {
-      if (!opt_.accept_unconverged || !all_finite_iterate()) return fallback(status, x0, &data);
-      accept();
-      sol_.stats.status = status;
-      return status;
-    }
-    return accept();
-  }
+  Status solve(const Data& data, const VecX& x0) noexcept;
 
   /// One control call in the configured mode: RTI prepare + feedback, or the full SQP.
   Status step(const Data& data, const VecX& x0) noexcept {
@@ -317,34 +261,7 @@ class SqpSolver {
 
   // The constant QP data of a configured solver: Hessians, the constant blocks of A and B,
   // slack penalties, bounds and hover.
-  void set_up(const MatXX& P) noexcept {
-    P_ = P;
-    q_ = cfg_.q_diag();
-    r_ = cfg_.r_u;
-    u_lb_ = cfg_.u_lb();
-    u_ub_ = cfg_.u_ub();
-    hover_ = VecU(clamp(Scalar(kGravity), cfg_.thrust_min, cfg_.thrust_max), Scalar(0), Scalar(0));
-    const MatXX A0 = model_.constant_A();
-    const Mat<Scalar, kNx, kNu> B0 = model_.constant_B();
-    for (int k = 0; k <= n_; ++k) {
-      auto& st = qp_[k];
-      st.Q = (Scalar(2) * q_).asDiagonal();
-      st.R = (Scalar(2) * r_).asDiagonal();
-      st.S.setZero();
-      st.A = A0;
-      st.B = B0;
-      if constexpr (NG > 0) {
-        st.C.setZero();
-        st.D.setZero();
-        for (int j = 0; j < NG; ++j) st.soft[static_cast<size_t>(j)] = k >= 1;
-        st.Z_lb.setConstant(Scalar(2) * cfg_.soft.w_quad);
-        st.Z_ub.setConstant(Scalar(2) * cfg_.soft.w_quad);
-        st.z_lb.setConstant(cfg_.soft.w_lin);
-        st.z_ub.setConstant(cfg_.soft.w_lin);
-      }
-    }
-    qp_[n_].Q = Scalar(2) * P_;
-  }
+  void set_up(const MatXX& P) noexcept;
 
   // Every call of a solver that is not configured: level hover, nothing else.
   Status invalid_config() noexcept {
@@ -386,198 +303,30 @@ class SqpSolver {
   }
 
   // The smallest feasible slacks of the current positions (also the optimal ones for fixed p).
-  void compute_slacks(const Data& data) noexcept {
-    if constexpr (NG > 0) {
-      for (int k = 1; k <= n_; ++k) {
-        const auto& rows = data.rows[idx(k)];
-        const Vec<Scalar, 2> c = rows.C * seg(sol_.x[idx(k)], state_idx::pos);
-        sol_.s_lb[idx(k)] = (rows.lo - c).cwiseMax(Scalar(0));
-        sol_.s_ub[idx(k)] = (c - rows.hi).cwiseMax(Scalar(0));
-      }
-    } else {
-      (void)data;
-    }
-  }
+  void compute_slacks(const Data& data) noexcept;
 
   // QP data of the step Δw at the current iterate; J and Σ‖gap‖₁ on the way. False on NaN.
-  bool linearize(const Data& data) noexcept {
-    Scalar J(0), gap1(0);
-    typename Model::TransSens D;
-    VecX xn;
-    for (int k = 0; k < n_; ++k) {
-      auto& st = qp_[k];
-      const VecX& x = sol_.x[idx(k)];
-      const VecU& u = sol_.u[idx(k)];
-      model_.step(x, u, data.a_ext, xn, D);
-      Model::expand(D, st.A, st.B);
-      st.b = xn - sol_.x[idx(k + 1)];
-      gap1 += st.b.template lpNorm<1>();
-      const VecX ex = x - data.x_ref[idx(k)];
-      const VecU eu = u - data.u_ref[idx(k)];
-      st.q = Scalar(2) * q_.cwiseProduct(ex);
-      st.r = Scalar(2) * r_.cwiseProduct(eu);
-      J += ex.dot(q_.cwiseProduct(ex)) + eu.dot(r_.cwiseProduct(eu));
-      st.u_lb = u_lb_ - u;
-      st.u_ub = u_ub_ - u;
-      if (k >= 1) J += linearize_rows(data, k);
-    }
-    const VecX eN = sol_.x[idx(n_)] - data.x_ref[idx(n_)];
-    const VecX PeN = P_.lazyProduct(eN);
-    qp_[n_].q = Scalar(2) * PeN;
-    J += eN.dot(PeN) + linearize_rows(data, n_);
-    sol_.stats.objective = J;
-    gap1_ = gap1;
-    return std::isfinite(J) && std::isfinite(gap1);
-  }
+  bool linearize(const Data& data) noexcept;
 
-  Scalar linearize_rows(const Data& data, int k) noexcept {
-    if constexpr (NG > 0) {
-      auto& st = qp_[k];
-      const auto& rows = data.rows[idx(k)];
-      st.C.template leftCols<3>() = rows.C;
-      const Vec<Scalar, 2> c = rows.C * seg(sol_.x[idx(k)], state_idx::pos);
-      st.g_lb = rows.lo - c;
-      st.g_ub = rows.hi - c;
-      return slack_cost(sol_.s_lb[idx(k)], sol_.s_ub[idx(k)]);
-    } else {
-      (void)data;
-      (void)k;
-      return Scalar(0);
-    }
-  }
+  Scalar linearize_rows(const Data& data, int k) noexcept;
 
   // NLP KKT residual = the QP's at the zero step with the current multipliers and slacks.
-  void evaluate_kkt() noexcept {
-    if constexpr (NG > 0) {
-      for (int k = 0; k <= n_; ++k) {
-        mult_.s_lb[idx(k)] = sol_.s_lb[idx(k)];
-        mult_.s_ub[idx(k)] = sol_.s_ub[idx(k)];
-      }
-    }
-    kkt_.evaluate(qp_, VecX::Zero(), mult_);
-    auto& s = sol_.stats;
-    s.kkt_stat = mult_.stats.res_stat;
-    s.kkt_eq = mult_.stats.res_eq;
-    s.kkt_ineq = mult_.stats.res_ineq;
-    s.kkt_dual = mult_.stats.res_dual;
-    s.kkt_comp = mult_.stats.res_comp;
-  }
+  void evaluate_kkt() noexcept;
 
-  bool converged() const noexcept {
-    const auto& s = sol_.stats;
-    return s.kkt_stat <= opt_.tol_stat && s.kkt_dual <= opt_.tol_stat && s.kkt_eq <= opt_.tol_eq &&
-           s.kkt_ineq <= opt_.tol_ineq && s.kkt_comp <= opt_.tol_comp;
-  }
+  bool converged() const noexcept;
 
-  void apply_full_step() noexcept {
-    for (int k = 0; k <= n_; ++k) {
-      sol_.x[idx(k)] += qp_sol_.x[idx(k)];
-      if (k < n_) sol_.u[idx(k)] += qp_sol_.u[idx(k)];
-    }
-    if constexpr (NG > 0) {
-      for (int k = 1; k <= n_; ++k) {
-        sol_.s_lb[idx(k)] = qp_sol_.s_lb[idx(k)];
-        sol_.s_ub[idx(k)] = qp_sol_.s_ub[idx(k)];
-      }
-    }
-    clamp_inputs();
-    blend_multipliers(Scalar(1));
-  }
+  void apply_full_step() noexcept;
 
-  void blend_multipliers(Scalar a) noexcept {
-    auto blend = [a](auto& dst, const auto& src) {
-      for (size_t k = 0; k < dst.size(); ++k) dst[k] += a * (src[k] - dst[k]);
-    };
-    blend(mult_.pi, qp_sol_.pi);
-    blend(mult_.lam_u_lb, qp_sol_.lam_u_lb);
-    blend(mult_.lam_u_ub, qp_sol_.lam_u_ub);
-    if constexpr (NG > 0) {
-      blend(mult_.lam_g_lb, qp_sol_.lam_g_lb);
-      blend(mult_.lam_g_ub, qp_sol_.lam_g_ub);
-    }
-  }
+  void blend_multipliers(Scalar a) noexcept;
 
   // Armijo backtracking on φ = J + μ Σ‖gap‖₁ along the QP step; the accepted trial becomes
   // the iterate (vector swaps, no allocation).
-  Status line_search(const Data& data) noexcept {
-    Scalar pi_max(0);
-    for (const auto& p : qp_sol_.pi) pi_max = std::max(pi_max, p.template lpNorm<Eigen::Infinity>());
-    mu_ = std::max(mu_, opt_.merit_margin * pi_max);
-    // Directional derivative of φ: ∇Jᵀ Δw − μ Σ‖gap‖₁ (the QP's step closes the linearised gaps).
-    Scalar dJ(0);
-    for (int k = 0; k <= n_; ++k) {
-      dJ += qp_[k].q.dot(qp_sol_.x[idx(k)]);
-      if (k < n_) dJ += qp_[k].r.dot(qp_sol_.u[idx(k)]);
-      if constexpr (NG > 0) {
-        if (k >= 1) {
-          const VecG gl = (Scalar(2) * cfg_.soft.w_quad) * sol_.s_lb[idx(k)].array() + cfg_.soft.w_lin;
-          const VecG gu = (Scalar(2) * cfg_.soft.w_quad) * sol_.s_ub[idx(k)].array() + cfg_.soft.w_lin;
-          dJ += gl.dot(qp_sol_.s_lb[idx(k)] - sol_.s_lb[idx(k)]) +
-                gu.dot(qp_sol_.s_ub[idx(k)] - sol_.s_ub[idx(k)]);
-        }
-      }
-    }
-    const Scalar phi0 = sol_.stats.objective + mu_ * gap1_;
-    const Scalar dphi = dJ - mu_ * gap1_;
-    // Near the solution the predicted decrease falls below what the QP's tolerance resolves
-    // (a soft row's complementarity error of 1e-10 moves J by about as much): increases of the
-    // merit at that level are accepted, or the line search would stall the multiplier update.
-    const Scalar noise = std::max(Scalar(100) * std::numeric_limits<Scalar>::epsilon(),
-                                  qp_solver_.options().tol_comp) *
-                         (std::abs(phi0) + Scalar(1));
-    Scalar alpha(1);
-    for (int t = 0; t < opt_.max_line_search; ++t) {
-      const Scalar phi = trial_merit(data, alpha);
-      if (std::isfinite(phi) && (phi <= phi0 + opt_.armijo * alpha * std::min(dphi, Scalar(0)) + noise)) {
-        std::swap(sol_.x, trial_.x);
-        std::swap(sol_.u, trial_.u);
-        clamp_inputs();  // the QP meets the box to its tolerance; the iterate meets it exactly
-        std::swap(sol_.s_lb, trial_.s_lb);
-        std::swap(sol_.s_ub, trial_.s_ub);
-        blend_multipliers(alpha);
-        return Status::kOk;
-      }
-      ++sol_.stats.line_search_trials;
-      alpha *= opt_.backtrack;
-    }
-    return Status::kMinStep;
-  }
+  Status line_search(const Data& data) noexcept;
 
-  Scalar trial_merit(const Data& data, Scalar a) noexcept {
-    Scalar J(0), gap1(0);
-    for (int k = 0; k <= n_; ++k) {
-      trial_.x[idx(k)] = sol_.x[idx(k)] + a * qp_sol_.x[idx(k)];
-      if (k < n_) trial_.u[idx(k)] = sol_.u[idx(k)] + a * qp_sol_.u[idx(k)];
-      if constexpr (NG > 0) {
-        trial_.s_lb[idx(k)] = sol_.s_lb[idx(k)] + a * (qp_sol_.s_lb[idx(k)] - sol_.s_lb[idx(k)]);
-        trial_.s_ub[idx(k)] = sol_.s_ub[idx(k)] + a * (qp_sol_.s_ub[idx(k)] - sol_.s_ub[idx(k)]);
-        J += slack_cost(trial_.s_lb[idx(k)], trial_.s_ub[idx(k)]);
-      }
-    }
-    for (int k = 0; k < n_; ++k) {
-      const VecX& x = trial_.x[idx(k)];
-      const VecU& u = trial_.u[idx(k)];
-      gap1 += (model_.step(x, u, data.a_ext) - trial_.x[idx(k + 1)]).template lpNorm<1>();
-      const VecX ex = x - data.x_ref[idx(k)];
-      const VecU eu = u - data.u_ref[idx(k)];
-      J += ex.dot(q_.cwiseProduct(ex)) + eu.dot(r_.cwiseProduct(eu));
-    }
-    const VecX eN = trial_.x[idx(n_)] - data.x_ref[idx(n_)];
-    J += eN.dot(P_.lazyProduct(eN));
-    return J + mu_ * gap1;
-  }
+  Scalar trial_merit(const Data& data, Scalar a) noexcept;
 
   // The iterate is the solution: it becomes the fallback plan.
-  Status accept() noexcept {
-    u_out_ = sol_.u[0].cwiseMax(u_lb_).cwiseMin(u_ub_);
-    for (int k = 0; k < n_; ++k) plan_u_[idx(k)] = sol_.u[idx(k)];
-    plan_valid_ = true;
-    plan_age_ = Scalar(0);
-    initialized_ = true;
-    sol_.stats.status = Status::kOk;
-    sol_.stats.fallback = FallbackKind::kNone;
-    return Status::kOk;
-  }
+  Status accept() noexcept;
 
   // Output from the last accepted solution advanced by its age, else hover; the warm start for
   // the next call is that plan simulated from x0 (when finite).
@@ -641,3 +390,6 @@ class SqpSolver {
 };
 
 }  // namespace gust::mpc
+
+#include "gust/mpc/detail/sqp_globalization.hpp"
+#include "gust/mpc/detail/sqp_linearize.hpp"

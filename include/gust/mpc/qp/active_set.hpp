@@ -161,6 +161,7 @@ class ActiveSetQp {
     auto& stats = sol.stats;
     stats = QpStats<Scalar>{};
     stats.algorithm = QpAlgorithm::kActiveSet;
+    slack_overflow_ = false;
     if (qp_ == nullptr) return finish(sol, Status::kNotInitialized);
     if (!ready_) {
       const Status s = prepare(*qp_);
@@ -229,7 +230,7 @@ class ActiveSetQp {
     // multiplier, so the full finiteness pass is only needed without it. The slacks are not in
     // the residual: a finite row far outside a soft bound can still overflow its slack
     // (fuzz_qp: a row bound of 1.8e308 with a zero penalty), so they are checked here.
-    if (opt_.max_refinement >= 0 && !slacks_finite()) return fail(sol, Status::kQpFailure);
+    if (opt_.max_refinement >= 0 && slack_overflow_) return fail(sol, Status::kQpFailure);
     fill_solution(sol);
     if (opt_.max_refinement < 0 && !sol.all_finite()) return fail(sol, Status::kQpFailure);
     return finish(sol, Status::kOk);
@@ -319,13 +320,6 @@ class ActiveSetQp {
   // stationarity residual stays above tol_stat.
   bool refine(QpStats<Scalar>& stats) noexcept;
 
-  bool slacks_finite() const noexcept {
-    bool ok = true;
-    if constexpr (NG > 0)
-      for (const Stage& s : st_) ok = ok && s.slack[0].allFinite() && s.slack[1].allFinite();
-    return ok;
-  }
-
   void fill_solution(Solution& sol) const noexcept {
     int active = 0;
     for (int k = 0; k <= n_; ++k) {
@@ -375,6 +369,7 @@ class ActiveSetQp {
   const Problem* qp_ = nullptr;
   Status factor_status_ = Status::kNotInitialized;
   bool ready_ = false;
+  bool slack_overflow_ = false;  // a slack of this solve() overflowed (slacks are not in the residual)
   Vec<Scalar, NU> gu_, du_, tu_;
   Vec<Scalar, NX> gx_, dx_, tx_;
   Vec<Scalar, NG> nu_g_, drow_;

@@ -41,7 +41,13 @@ inline void ActiveSetQp<Scalar, NX, NU, NG>::penalty_multipliers() noexcept {
         if (m) {
           const Scalar a = Piece::violation(sd, s.row(j), d.g_lb(j), d.g_ub(j), s.cg.lam[sd](j), rj);
           lam = Piece::slope(m, a, rj, Z, z);
-          if (m == 2) sl = (a - z / rj) * (rj / (rj + Z));  // (rho a - z) / (rho + Z), no overflow of rho a
+          if (m == 2) {
+            sl = (rj * a - z) / (rj + Z);
+            if (!std::isfinite(sl)) {  // rho a overflowed: the same slack, rearranged
+              sl = (a - z / rj) * (rj / (rj + Z));
+              slack_overflow_ = slack_overflow_ || !std::isfinite(sl);
+            }
+          }
         }
         s.cg.lam_new[sd](j) = lam;
         s.slack[sd](j) = sl;
@@ -168,7 +174,12 @@ inline bool ActiveSetQp<Scalar, NX, NU, NG>::refine(QpStats<Scalar>& stats) noex
             const Scalar rj = s.rho_g(j), Z = row_Z(d, j, sd);
             const Scalar da = sd == 0 ? -drow_(j) : drow_(j);
             s.cg.lam_new[sd](j) += Piece::weight(m, rj, Z) * da;
-            if (m == 2) s.slack[sd](j) += da * (rj / (rj + Z));
+            if (m == 2) {
+              Scalar step = rj * da / (rj + Z);
+              if (!std::isfinite(step)) step = da * (rj / (rj + Z));  // rho da overflowed
+              s.slack[sd](j) += step;
+              slack_overflow_ = slack_overflow_ || !std::isfinite(s.slack[sd](j));
+            }
           }
         }
         s.row += drow_;
