@@ -2,31 +2,13 @@
 // Fig. 3): the vehicle's input and the onboard state estimator's output (p, v, attitude, ω)
 // with its timestamp step the disturbance filter (DisturbanceEkf or DisturbanceUkf) at whatever
 // rate the data arrive; out come f̂_ext, η̂_ext with their covariance as a WrenchEstimate, and a
-// health state with the reasons behind it. The input can be what the autopilot has:
-//   (a) ESC commands (normalised or PWM) + battery voltage, through gust's rotor maps and mixer
-//       (gust/model/mixer.hpp, paper §II-B);
-//   (b) the collective thrust [N] and body torque [N·m] (e.g. PX4's thrust/torque setpoints
-//       scaled by the vehicle's own numbers);
-//   (c) a normalised thrust with the hover-thrust estimate (PX4's hover_thrust_estimate): T =
-//       m g · u / u_hover.
-// In (b) and (c) the propeller torque may be unknown: the filter then predicts the rates with
-// no propeller torque and a large rate process noise, so the rate measurements carry the
-// attitude dynamics, η̂_ext absorbs the propeller torque, and f̂_ext does not suffer.
-//
-// Timing: a step at t predicts from the previous step's time with the previous step's input
-// held (the input sent at a call acts until the next one), sub-stepping long intervals, then
-// fuses z, then takes the new input for the next interval. Times are double seconds whatever
-// the filter's Scalar (a float keeps 10 ms only up to ≈ 36 h of uptime), kept relative to the
-// time of the last (re-)initialisation. Hot path: no heap allocation, no exceptions; every call
-// returns a gust::Status.
-//
-// Clock faults and their recovery: a timestamp that is not finite, not after the last accepted
-// one, or more than max_time_jump after it is rejected (kInvalidDt, kHealthClockFault) with
-// nothing changed, so one wrong timestamp costs one sample and the next good one continues.
-// Rejected samples that agree among themselves (clock_recovery_count of them in a row,
-// increasing and at most max_gap apart) mean the clock really jumped: the filter
-// re-initialises in the new time base (kFallback). Every rejected call counts as a failed
-// step, so a clock that stays broken reaches kFault after fault_after of them.
+// health state with the reasons behind it. The input is what the autopilot has: ESC commands
+// + battery voltage (through gust's rotor maps and mixer), or the collective thrust and body
+// torque, or a normalised thrust with a hover-thrust estimate, with the propeller torque known
+// or not. Timestamps are double seconds in a bounded, monotone time base; a wrong timestamp
+// costs one sample, a real clock jump re-initialises (docs/estimation.md §4 gives the timing,
+// the clock-fault recovery and the health states). Hot path: no heap allocation, no
+// exceptions; every call returns a gust::Status.
 #pragma once
 
 #include <cmath>

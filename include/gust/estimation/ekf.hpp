@@ -26,10 +26,11 @@
 namespace gust {
 
 template <class Model>
-class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<Model>::Scalar,
-                                                          ModelTraits<Model>::kTangentDim>> {
-  using Base = detail::FilterCore<Model, FilterConfig<typename ModelTraits<Model>::Scalar,
-                                                      ModelTraits<Model>::kTangentDim>>;
+class Ekf : public detail::FilterCore<Ekf<Model>, Model,
+                                      FilterConfig<typename ModelTraits<Model>::Scalar, ModelTraits<Model>::kTangentDim>> {
+  using Base = detail::FilterCore<Ekf<Model>, Model,
+                                  FilterConfig<typename ModelTraits<Model>::Scalar, ModelTraits<Model>::kTangentDim>>;
+  friend Base;
 
  public:
   using typename Base::Config;
@@ -48,13 +49,8 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
 
   /// x ← f(x, u, dt), P ← cap(cap(F P Fᵀ) + Q), health check.
   Status predict(const Input& u, Scalar dt) noexcept {
-    if (!initialized_) return this->ready();
-    if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
-    if (!u.allFinite()) return Status::kNanInput;
-    if constexpr (Traits::kHasInputCheck) {
-      const Status s = model_.check_input(u);
-      if (s != Status::kOk) return s;
-    }
+    const Status ok = this->check_prediction(u, dt);
+    if (ok != Status::kOk) return ok;
     const State x_new = model_.transition(x_, u, dt);
     if (!x_new.allFinite()) return Status::kNanDetected;
     make_full();
@@ -70,17 +66,6 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
       Pn.noalias() = FP * F.transpose();
     }
     return this->finish_prediction(x_new, u, dt);
-  }
-
-  /// Measurement update with model `meas` and measurement z; components whose mask bit is
-  /// clear are ignored. Returns kGated (nothing changed) when the NIS exceeds the model's gate.
-  template <class Z>
-  Status update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                MeasurementMask mask = kAllComponents) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    last_ = UpdateInfo<Scalar>{};
-    last_.status = update_impl(meas, z, detail::clip_mask<MT::kDim>(mask));
-    return last_.status;
   }
 
   /// The Jacobian F = ∂f/∂x the prediction uses (analytic when the model has one).
@@ -109,32 +94,10 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
   using Base::P_;
   using Base::x_;
 
-  template <class Z>
-  Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                     MeasurementMask mask) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    if (!initialized_) return this->ready();
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    const typename MT::Innovation nu = meas.innovation(x_, z);
-    int dof = 0;
-    if (detail::check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
-    last_.dof = dof;
-    if (dof == 0) return Status::kOk;
-    if constexpr (MT::kIsSelection) {
-      lower_only_ = true;
-      return detail::selection_update(model_, config_, x_, P_[cur_], meas, nu, mask, last_);
-    } else {
-      return dense_update(meas, z, nu, mask);
-    }
-  }
-
   // Joseph form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ with K = P Hᵀ S⁻¹ from a Cholesky solve.
   template <class Z>
-  Status dense_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                      typename MeasurementTraits<Z, Model>::Innovation nu, MeasurementMask mask) noexcept {
+  Status full_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                     typename MeasurementTraits<Z, Model>::Innovation nu, MeasurementMask mask) noexcept {
     using MT = MeasurementTraits<Z, Model>;
     constexpr int M = MT::kDim;
     typename MT::MeasurementJacobian H;
@@ -163,45 +126,22 @@ class Ekf : public detail::FilterCore<Model, FilterConfig<typename ModelTraits<M
     Mat<Scalar, M, M> S;
     S.noalias() = H * PHt;
     S += R;
-    for (int i = 0; i < M; ++i)
-      if (!mask_has(mask, i)) S(i, i) = Scalar(1);
-    symmetrize(S);
-    Mat<Scalar, M, M> L = S;
-    if (!cholesky_in_place(L)) return Status::kNotPositiveDefinite;
-    Vec<Scalar, M> y = nu;
-    cholesky_solve_in_place(L, y);
-    last_.nis = nu.dot(y);
-    const Scalar gate = MT::gate(meas);
-    if (gate_enabled(gate) && !(last_.nis <= gate)) {
-      last_.gated = true;
-      return Status::kGated;
-    }
-    // Kᵀ = S⁻¹ (P Hᵀ)ᵀ, one column of Kᵀ per state.
+    Mat<Scalar, M, M> L;
+    const Status test = this->innovation_test(S, nu, mask, MT::gate(meas), L);
+    if (test != Status::kOk) return test;
     Mat<Scalar, kTangentDim, M> K;
-    for (int a = 0; a < kTangentDim; ++a) {
-      Vec<Scalar, M> col = PHt.row(a).transpose();
-      cholesky_solve_in_place(L, col);
-      K.row(a) = col.transpose();
-    }
+    Base::gain(L, PHt, K);
     const Tangent dx = K * nu;
     Covariance A = Covariance::Identity();
     A.noalias() -= K * H;
     Covariance AP;
     AP.noalias() = A * P;
-    Covariance& Pn = P_[1 - cur_];
+    Covariance& Pn = P_[1 - cur_];  // computed out of place: a rejected update commits nothing
     Pn.noalias() = AP * A.transpose();
     Mat<Scalar, kTangentDim, M> KR;
     KR.noalias() = K * R;
     Pn.noalias() += KR * K.transpose();
-    symmetrize(Pn);
-    apply_variance_floor(Pn, config_.variance_floor);
-    if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (checks_after_update(config_.pd_check) && !positive_definite(Pn)))
-      return Status::kNotPositiveDefinite;  // computed out of place: nothing committed
-    x_ = Traits::plus(model_, x_, dx);
-    cur_ = 1 - cur_;
-    lower_only_ = false;
-    return Traits::finish(model_, x_, P_[cur_]);
+    return this->finish_update(dx);
   }
 };
 

@@ -78,10 +78,11 @@ struct FullUnscentedTransform : M {
 };
 
 template <class Model>
-class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Model>::Scalar,
-                                                       ModelTraits<Model>::kTangentDim>> {
-  using Base = detail::FilterCore<Model, UkfConfig<typename ModelTraits<Model>::Scalar,
-                                                   ModelTraits<Model>::kTangentDim>>;
+class Ukf : public detail::FilterCore<Ukf<Model>, Model,
+                                      UkfConfig<typename ModelTraits<Model>::Scalar, ModelTraits<Model>::kTangentDim>> {
+  using Base = detail::FilterCore<Ukf<Model>, Model,
+                                  UkfConfig<typename ModelTraits<Model>::Scalar, ModelTraits<Model>::kTangentDim>>;
+  friend Base;
 
  public:
   using typename Base::Config;
@@ -156,13 +157,8 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
         w_(SigmaWeights<Scalar>::compute(N, this->config_.alpha, this->config_.beta, this->config_.kappa)) {}
 
   Status predict(const Input& u, Scalar dt) noexcept {
-    if (!initialized_) return this->ready();
-    if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
-    if (!u.allFinite()) return Status::kNanInput;
-    if constexpr (Traits::kHasInputCheck) {
-      const Status s = model_.check_input(u);
-      if (s != Status::kOk) return s;
-    }
+    const Status ok = this->check_prediction(u, dt);
+    if (ok != Status::kOk) return ok;
     make_full();
     State x_new;
     Status st;
@@ -174,15 +170,6 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     if (st != Status::kOk) return st;
     // P_[1 − cur_] holds the propagated covariance, lower triangle only (see propagate_*).
     return this->finish_prediction(x_new, u, dt);
-  }
-
-  template <class Z>
-  Status update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                MeasurementMask mask = kAllComponents) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    last_ = UpdateInfo<Scalar>{};
-    last_.status = update_impl(meas, z, detail::clip_mask<MT::kDim>(mask));
-    return last_.status;
   }
 
   const SigmaWeights<Scalar>& weights() const noexcept { return w_; }
@@ -289,33 +276,10 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     }
   }
 
-  template <class Z>
-  Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                     MeasurementMask mask) noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    if (!initialized_) return this->ready();
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    const typename MT::Innovation nu0 = meas.innovation(x_, z);
-    int dof = 0;
-    if (detail::check_innovation(nu0, mask, &dof) != Status::kOk) return Status::kNanInput;
-    last_.dof = dof;
-    if (dof == 0) return Status::kOk;
-    if constexpr (MT::kIsSelection) {
-      lower_only_ = true;
-      return detail::selection_update(model_, config_, x_, P_[cur_], meas, nu0, mask, last_);
-    } else {
-      return unscented_update(meas, z, nu0, mask);
-    }
-  }
-
   // Unscented measurement update with innovations ν_i = z ⊟ h(χ_i); h_i − h̄ = −(ν_i − ν̄).
   template <class Z>
-  Status unscented_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                          const typename MeasurementTraits<Z, Model>::Innovation& nu0,
-                          MeasurementMask mask) noexcept {
+  Status full_update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                     const typename MeasurementTraits<Z, Model>::Innovation& nu0, MeasurementMask mask) noexcept {
     using MT = MeasurementTraits<Z, Model>;
     constexpr int M = MT::kDim;
     make_full();
@@ -345,44 +309,18 @@ class Ukf : public detail::FilterCore<Model, UkfConfig<typename ModelTraits<Mode
     S.noalias() = w_.other * (Nu * Nu.transpose());
     S.noalias() += w_.cov0 * (c0 * c0.transpose());
     S += R;
-    for (int i = 0; i < M; ++i) {
-      if (mask_has(mask, i)) continue;
-      S.row(i).setZero();
-      S.col(i).setZero();
-      S(i, i) = Scalar(1);
-    }
-    symmetrize(S);
-    Mat<Scalar, M, M> LS = S;
-    if (!cholesky_in_place(LS)) return Status::kNotPositiveDefinite;
-    Vec<Scalar, M> y = nubar;
-    cholesky_solve_in_place(LS, y);
-    last_.nis = nubar.dot(y);
-    const Scalar gate = MT::gate(meas);
-    if (gate_enabled(gate) && !(last_.nis <= gate)) {
-      last_.gated = true;
-      return Status::kGated;
-    }
+    Mat<Scalar, M, M> LS;
+    const Status test = this->innovation_test(S, nubar, mask, MT::gate(meas), LS);
+    if (test != Status::kOk) return test;
     Mat<Scalar, N, M> Pxz;
     Pxz.noalias() = -w_.other * (D_ * Nu.transpose());
     Mat<Scalar, N, M> K;
-    for (int a = 0; a < N; ++a) {
-      Vec<Scalar, M> col = Pxz.row(a).transpose();
-      cholesky_solve_in_place(LS, col);
-      K.row(a) = col.transpose();
-    }
+    Base::gain(LS, Pxz, K);
     const Tangent dx = K * nubar;
     Covariance& Pn = P_[1 - cur_];
     Pn = P_[cur_];
     Pn.noalias() -= K * Pxz.transpose();
-    symmetrize(Pn);
-    apply_variance_floor(Pn, config_.variance_floor);
-    if (!dx.allFinite() || !detail::diagonal_healthy(Pn) ||
-        (checks_after_update(config_.pd_check) && !positive_definite(Pn)))
-      return Status::kNotPositiveDefinite;
-    x_ = Traits::plus(model_, x_, dx);
-    cur_ = 1 - cur_;
-    lower_only_ = false;
-    return Traits::finish(model_, x_, P_[cur_]);
+    return this->finish_update(dx);
   }
 
   SigmaWeights<Scalar> w_;

@@ -1,8 +1,11 @@
 // State, covariance and bookkeeping shared by Ekf<Model> (gust/estimation/ekf.hpp) and
 // Ukf<Model> (gust/estimation/ukf.hpp): initialisation and reset, the double-buffered
 // covariance with its lazily mirrored lower triangle, partial resets, the covariance check,
-// and the common end of a prediction (caps, process noise, health check, commit). The two
-// filters differ only in how they propagate and update, so everything else lives here once.
+// the checks before a prediction and its common end (caps, process noise, health check,
+// commit), and the measurement update up to where the filters differ: the checks, the
+// innovation, the sequential selection update, and for other measurements the NIS gate, the
+// gain and the commit around the derived filter's full_update() (CRTP). The two filters differ
+// only in how they propagate and how they form a full update's covariances.
 // Not a public interface: the filters re-export what users call.
 #pragma once
 
@@ -18,7 +21,7 @@
 namespace gust {
 namespace detail {
 
-template <class Model, class ConfigT>
+template <class Derived, class Model, class ConfigT>
 class FilterCore {
  public:
   using ModelType = Model;
@@ -73,6 +76,17 @@ class FilterCore {
     return initialized_ ? Status::kOk : Status::kNotInitialized;
   }
 
+  /// Measurement update with model `meas` and measurement z; components whose mask bit is
+  /// clear are ignored. Returns kGated (nothing changed) when the NIS exceeds the model's gate.
+  template <class Z>
+  Status update(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                MeasurementMask mask = kAllComponents) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    last_ = UpdateInfo<Scalar>{};
+    last_.status = update_impl(meas, z, clip_mask<MT::kDim>(mask));
+    return last_.status;
+  }
+
   /// Re-initialises the states a selection measurement observes from it (see
   /// selection_reset in kalman_update.hpp): for recovery after a long run of gated updates.
   template <class Z>
@@ -83,13 +97,10 @@ class FilterCore {
     static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
     if (!initialized_) return this->ready();
     mask = clip_mask<MT::kDim>(mask);
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    const typename MT::Innovation nu = meas.innovation(x_, z);
+    typename MT::Innovation nu;
     int dof = 0;
-    if (check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
+    const Status s = checked_innovation(meas, z, mask, nu, &dof);
+    if (s != Status::kOk) return s;
     make_full();
     return selection_reset(model_, x_, P_[cur_], meas, nu, mask);
   }
@@ -130,6 +141,105 @@ class FilterCore {
   FilterCore(const Model& model, const Config& config)
       : model_(model), config_(config), configured_(config.validate().ok()) {
     reset();
+  }
+
+  /// The checks before a prediction: ready, dt in (0, max_dt], finite input, the model's
+  /// input check. A rejected prediction changes nothing.
+  Status check_prediction(const Input& u, Scalar dt) const noexcept {
+    if (!initialized_) return this->ready();
+    if (!(dt > Scalar(0)) || !(dt <= config_.max_dt)) return Status::kInvalidDt;
+    if (!u.allFinite()) return Status::kNanInput;
+    if constexpr (Traits::kHasInputCheck) {
+      const Status s = model_.check_input(u);
+      if (s != Status::kOk) return s;
+    }
+    return Status::kOk;
+  }
+
+  /// The model's measurement check and the innovation with its finiteness check (*dof: the
+  /// number of components fused).
+  template <class Z>
+  Status checked_innovation(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                            MeasurementMask mask, typename MeasurementTraits<Z, Model>::Innovation& nu,
+                            int* dof) const noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    nu = meas.innovation(x_, z);
+    if (check_innovation(nu, mask, dof) != Status::kOk) return Status::kNanInput;
+    return Status::kOk;
+  }
+
+  template <class Z>
+  Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
+                     MeasurementMask mask) noexcept {
+    using MT = MeasurementTraits<Z, Model>;
+    if (!initialized_) return this->ready();
+    typename MT::Innovation nu;
+    int dof = 0;
+    const Status s = checked_innovation(meas, z, mask, nu, &dof);
+    if (s != Status::kOk) return s;
+    last_.dof = dof;
+    if (dof == 0) return Status::kOk;
+    if constexpr (MT::kIsSelection) {
+      lower_only_ = true;
+      return selection_update(model_, config_, x_, P_[cur_], meas, nu, mask, last_);
+    } else {
+      return static_cast<Derived&>(*this).full_update(meas, z, nu, mask);
+    }
+  }
+
+  /// NIS test of a full update: S with the masked components decoupled (unit diagonal), its
+  /// Cholesky factor L, the NIS into last_; kGated when above the gate.
+  template <int M>
+  Status innovation_test(Mat<Scalar, M, M>& S, const Vec<Scalar, M>& nu, MeasurementMask mask, Scalar gate,
+                         Mat<Scalar, M, M>& L) noexcept {
+    for (int i = 0; i < M; ++i) {
+      if (mask_has(mask, i)) continue;
+      S.row(i).setZero();
+      S.col(i).setZero();
+      S(i, i) = Scalar(1);
+    }
+    symmetrize(S);
+    L = S;
+    if (!cholesky_in_place(L)) return Status::kNotPositiveDefinite;
+    Vec<Scalar, M> y = nu;
+    cholesky_solve_in_place(L, y);
+    last_.nis = nu.dot(y);
+    if (gate_enabled(gate) && !(last_.nis <= gate)) {
+      last_.gated = true;
+      return Status::kGated;
+    }
+    return Status::kOk;
+  }
+
+  /// The gain K = C S⁻¹ from the cross-covariance C (P Hᵀ, or P_xz) and S = L Lᵀ, one row per
+  /// state, without an inverse.
+  template <int M>
+  static void gain(const Mat<Scalar, M, M>& L, const Mat<Scalar, kTangentDim, M>& C,
+                   Mat<Scalar, kTangentDim, M>& K) noexcept {
+    for (int a = 0; a < kTangentDim; ++a) {
+      Vec<Scalar, M> col = C.row(a).transpose();
+      cholesky_solve_in_place(L, col);
+      K.row(a) = col.transpose();
+    }
+  }
+
+  /// The common end of a full update whose covariance is in the scratch slot P_[1 − cur_]:
+  /// symmetrised, floored and checked, then x ← x ⊞ dx and the commit; a rejected update
+  /// changes nothing.
+  Status finish_update(const Tangent& dx) noexcept {
+    Covariance& Pn = P_[1 - cur_];
+    symmetrize(Pn);
+    apply_variance_floor(Pn, config_.variance_floor);
+    if (!dx.allFinite() || !diagonal_healthy(Pn) || (checks_after_update(config_.pd_check) && !positive_definite(Pn)))
+      return Status::kNotPositiveDefinite;
+    x_ = Traits::plus(model_, x_, dx);
+    cur_ = 1 - cur_;
+    lower_only_ = false;
+    return Traits::finish(model_, x_, P_[cur_]);
   }
 
   void make_full() const noexcept {
