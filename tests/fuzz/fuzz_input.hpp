@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 
+#include "gust/core/assert.hpp"
 #include "gust/core/status.hpp"
 
 // A violated invariant: say which, then trap (libFuzzer saves the input as a crash).
@@ -23,6 +24,15 @@
   } while (0)
 
 namespace gust_fuzz {
+
+namespace detail {
+// The library's internal invariants (GUST_ASSERT, enabled in these -O1 builds) are findings too.
+[[noreturn]] inline void trap_on_assert(const char* expression, const char* message, const char* file, int line) {
+  std::fprintf(stderr, "gust assertion failed: %s (%s) at %s:%d\n", expression, message, file, line);
+  __builtin_trap();
+}
+inline const bool kAssertsTrap = (gust::set_assert_handler(&trap_on_assert), true);
+}  // namespace detail
 
 /// The fuzz bytes, consumed front to back; past the end every read returns zeros.
 class Input {

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "gust/control/controller.hpp"
+#include "gust/core/assert.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"

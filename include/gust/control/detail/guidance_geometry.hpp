@@ -80,6 +80,8 @@ inline void PathGuidance<Scalar, MaxWaypoints>::build_geometry(const Vec3<Scalar
     // Line from line_start to b − t_cut d_in.
     const Vec3<Scalar> line_end = b - t_cut * d_in;
     const Scalar len = (line_end - line_start).norm();
+    GUST_ASSERT(n_prim_ + (len > kMinLength) + arc.is_arc <= kMaxPrimitives,
+                "path geometry: more than a line and an arc per waypoint");
     if (len > kMinLength) {
       Primitive& ln = prim_[static_cast<std::size_t>(n_prim_)];
       ln = Primitive{};

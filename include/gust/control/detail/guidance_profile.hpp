@@ -84,6 +84,8 @@ template <typename Scalar, int MaxWaypoints>
 inline void PathGuidance<Scalar, MaxWaypoints>::push_piece(Scalar s0, Scalar s1, Scalar v0,
                                                           Scalar accel) noexcept {
   if (!(s1 - s0 > kMinLength)) return;
+  GUST_ASSERT(n_piece_ < kMaxPieces, "speed profile: more than three pieces per primitive and the tail");
+  if (n_piece_ >= kMaxPieces) return;
   SpeedPiece& pc = piece_[static_cast<std::size_t>(n_piece_++)];
   pc.s0 = s0;
   pc.s1 = s1;

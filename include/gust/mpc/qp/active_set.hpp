@@ -21,6 +21,7 @@
 #include "gust/core/status.hpp"
 #include "gust/mpc/qp/detail/al_penalty.hpp"
 #include "gust/mpc/qp/detail/breakpoint_line_search.hpp"
+#include "gust/mpc/qp/detail/stage_vector.hpp"
 #include "gust/mpc/qp/options.hpp"
 #include "gust/mpc/qp/problem.hpp"
 #include "gust/mpc/qp/riccati.hpp"
@@ -40,7 +41,7 @@ class ActiveSetQp {
   using VecX = Vec<Scalar, NX>;
 
   ActiveSetQp(int N, const QpOptions<Scalar>& options)
-      : n_(N), opt_(options), rk_(N), st_(static_cast<size_t>(N + 1)),
+      : n_(N), opt_(options), rk_(N), st_(N),
         // At most two breakpoints per one-sided constraint.
         ls_(static_cast<size_t>(4 * (N * NU + N * NX + (N + 1) * NG) + 4)) {}
 
@@ -49,7 +50,7 @@ class ActiveSetQp {
     ready_ = false;
   }
   std::size_t bytes() const noexcept {
-    return rk_.bytes() + st_.size() * sizeof(Stage) + ls_.heap_bytes() + sizeof(*this);
+    return rk_.bytes() + st_.heap_bytes() + ls_.heap_bytes() + sizeof(*this);
   }
 
   /// Forgets the working set and multipliers (cold start: every constraint free).
@@ -242,8 +243,8 @@ class ActiveSetQp {
   static constexpr bool kNoSoft = false;
   static constexpr int kFullSteps = 1;
 
-  Stage& st(int k) noexcept { return st_[static_cast<size_t>(k)]; }
-  const Stage& st(int k) const noexcept { return st_[static_cast<size_t>(k)]; }
+  Stage& st(int k) noexcept { return st_[k]; }
+  const Stage& st(int k) const noexcept { return st_[k]; }
   static bool finite(Scalar v) noexcept { return std::isfinite(v); }
   // The refinement's max norm must keep a NaN (std::max and Eigen's default maxCoeff may drop
   // it): a finite residual is what certifies a finite kOk solution (found by
@@ -364,7 +365,7 @@ class ActiveSetQp {
   int n_;
   QpOptions<Scalar> opt_;
   detail::Riccati<Scalar, NX, NU, NG> rk_;
-  std::vector<Stage> st_;
+  detail::StageVector<Stage> st_;
   detail::BreakpointLineSearch<Scalar> ls_;
   const Problem* qp_ = nullptr;
   Status factor_status_ = Status::kNotInitialized;

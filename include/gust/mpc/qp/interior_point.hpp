@@ -15,6 +15,7 @@
 
 #include "gust/core/status.hpp"
 #include "gust/mpc/qp/detail/ipm_stage.hpp"
+#include "gust/mpc/qp/detail/stage_vector.hpp"
 #include "gust/mpc/qp/options.hpp"
 #include "gust/mpc/qp/problem.hpp"
 #include "gust/mpc/qp/riccati.hpp"
@@ -34,13 +35,13 @@ class InteriorPointQp {
   using VecX = Vec<Scalar, NX>;
 
   InteriorPointQp(int N, const QpOptions<Scalar>& options)
-      : n_(N), opt_(options), rk_(N), st_(static_cast<size_t>(N + 1)) {
+      : n_(N), opt_(options), rk_(N), st_(N) {
     rk_.set_max_regularizations(4);
   }
 
   void set_options(const QpOptions<Scalar>& options) noexcept { opt_ = options; }
   std::size_t bytes() const noexcept {
-    return rk_.bytes() + st_.size() * sizeof(Stage) + sizeof(*this);
+    return rk_.bytes() + st_.heap_bytes() + sizeof(*this);
   }
 
   /// Solves from scratch, or from `guess` (primal and multipliers) when it is not null.
@@ -145,8 +146,8 @@ class InteriorPointQp {
   using Stage = detail::IpmStage<Scalar, NX, NU, NG>;
   using VecS = typename Stage::VecS;
   static constexpr int kU = Stage::kU, kX = Stage::kX, kG = Stage::kG, kS = Stage::kS;
-  Stage& st(int k) noexcept { return st_[static_cast<size_t>(k)]; }
-  const Stage& st(int k) const noexcept { return st_[static_cast<size_t>(k)]; }
+  Stage& st(int k) noexcept { return st_[k]; }
+  const Stage& st(int k) const noexcept { return st_[k]; }
 
   struct Residuals {
     Scalar stat = Scalar(0);
@@ -236,7 +237,7 @@ class InteriorPointQp {
   int n_;
   QpOptions<Scalar> opt_;
   detail::Riccati<Scalar, NX, NU, NG> rk_;
-  std::vector<Stage> st_;
+  detail::StageVector<Stage> st_;
   const Problem* qp_ = nullptr;
   Vec<Scalar, NG> nu_g_;
   Scalar sides_ = Scalar(0);  // present one-sided constraints (fixed by initialize())

@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "gust/core/assert.hpp"
+
 namespace gust::mpc::detail {
 
 template <typename Scalar>
@@ -23,8 +25,9 @@ class BreakpointLineSearch {
 
   void start() noexcept { nb_ = 0; }
 
-  /// A breakpoint at step t > 0 where phi'' changes by dh (dropped when the room is full).
+  /// A breakpoint at step t > 0 where phi'' changes by dh.
   void push(Scalar t, Scalar dh) noexcept {
+    GUST_ASSERT(nb_ < breaks_.size(), "line search: more breakpoints than two per one-sided constraint");
     if (nb_ < breaks_.size()) breaks_[nb_++] = Break(t, dh);
   }
 
