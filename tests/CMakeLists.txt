@@ -55,6 +55,10 @@ function(gust_add_test_area area)
   endif()
 endfunction()
 
+# The library's includes run only downstream, and an area's detail/ stays inside it.
+add_test(NAME meta/include_layering
+         COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
+
 gust_add_test_area(core)
 gust_add_test_area(geometry)
 gust_add_test_area(numerics)

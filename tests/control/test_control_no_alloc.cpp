@@ -1,6 +1,5 @@
 // No heap allocation per control step: guidance update + the MPC-style horizon sampling
-// (tau = 0 … 2 s) + PID compute, counted through the replaced global operator new. This is the
-// ONE translation unit of gust_tests_control that defines the replacement operators.
+// (tau = 0 … 2 s) + PID compute, counted by tests/helpers/alloc_counter.hpp.
 #include "helpers/alloc_counter.hpp"
 
 #include <catch2/catch.hpp>
@@ -11,15 +10,6 @@
 
 namespace {
 using V = Eigen::Vector3d;
-}
-
-TEST_CASE("the allocation counter sees allocations", "[control][alloc]") {
-  gust_test::AllocationGuard guard;
-  auto p = std::make_unique<int>(3);
-  const std::size_t n = guard.count();
-  CHECK(*p == 3);
-  CHECK(n == 1);
-  CHECK(gust_test::counting_operators_installed());
 }
 
 TEST_CASE("guidance, horizon sampling and PID allocate nothing per step", "[control][alloc]") {

@@ -41,18 +41,6 @@ struct TipHeight {  // nonlinear, not a selection
 
 }  // namespace
 
-TEST_CASE("the allocation counter sees allocations", "[estimation][alloc]") {
-  std::size_t n = 0;
-  {
-    gust_test::AllocationGuard guard;
-    std::vector<int> v(100);
-    v[0] = 1;
-    n = guard.count();
-  }
-  CHECK(gust_test::counting_operators_installed());
-  CHECK(n >= 1);
-}
-
 TEST_CASE("disturbance filters allocate nothing in predict/update", "[estimation][alloc]") {
   REQUIRE(gust_test::counting_operators_installed());
   gust::DisturbanceFilterConfig<double> cfg;

@@ -7,8 +7,8 @@
 // Counting is global (any thread): keep Catch2 macros outside the measured region. It sees
 // operator new (containers, strings, std::function, new-expressions), not std::malloc, which
 // Eigen uses for dynamic-size matrices; gust's hot paths use fixed-size Eigen types only.
-// counting_operators_installed() lets a test prove the replacement is linked in, so a guard can
-// never pass vacuously.
+// A guard in an executable without the counting operators reports kNotCounting, so it can never
+// pass vacuously.
 #pragma once
 
 #include <atomic>
@@ -37,11 +37,16 @@ inline bool counting_operators_installed() noexcept {
   return detail::counting_installed_flag().load(std::memory_order_relaxed);
 }
 
-/// RAII: counts the allocations made during its lifetime.
+/// RAII: counts the allocations made during its lifetime. When the counting operators are not
+/// linked into the executable, count() is kNotCounting, so `REQUIRE(guard.count() == 0)` fails
+/// rather than passing vacuously (tests/core/test_alloc_counter.cpp tests the counter itself).
 class AllocationGuard {
  public:
+  static constexpr std::size_t kNotCounting = ~std::size_t{0};
   AllocationGuard() noexcept : start_(allocation_count()) {}
-  std::size_t count() const noexcept { return allocation_count() - start_; }
+  std::size_t count() const noexcept {
+    return counting_operators_installed() ? allocation_count() - start_ : kNotCounting;
+  }
 
  private:
   std::size_t start_;

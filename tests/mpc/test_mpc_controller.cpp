@@ -64,15 +64,6 @@ TEST_CASE("mpc controller: no heap allocation in a control call", "[mpc][control
   gust_test::check_no_allocation_in_control_calls<MpcController<double>>();
 }
 
-TEST_CASE("mpc: the allocation counter sees allocations", "[mpc][alloc]") {
-  gust_test::AllocationGuard guard;
-  std::vector<int> v(100);
-  const std::size_t n = guard.count();
-  CHECK(n >= 1u);
-  CHECK(v.size() == 100u);
-  CHECK(gust_test::counting_operators_installed());
-}
-
 TEST_CASE("mpc controller: an invalid configuration runs nothing and says why",
           "[mpc][controller][config]") {
   using Controller = MpcController<double>;
