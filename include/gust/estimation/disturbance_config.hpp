@@ -145,30 +145,33 @@ struct DisturbanceFilterConfig {
   Scalar force_limit() const noexcept { return max_force_weights * weight(); }
   Vec3<Scalar> torque_limit() const noexcept { return body.inertia.diagonal() * max_torque_accel; }
 
+  /// A vector over the tangent coordinates from one value per group (force and torque per
+  /// axis; the bias group only when N has it).
+  template <int N>
+  static Vec<Scalar, N> per_group(Scalar pos, Scalar vel, Scalar att, Scalar rate, const Vec3<Scalar>& force,
+                                  const Vec3<Scalar>& torque, Scalar bias) {
+    Vec<Scalar, N> v;
+    seg(v, dist_idx::pos).setConstant(pos);
+    seg(v, dist_idx::vel).setConstant(vel);
+    seg(v, dist_idx::att).setConstant(att);
+    seg(v, dist_idx::rate).setConstant(rate);
+    seg(v, dist_idx::force) = force;
+    seg(v, dist_idx::torque) = torque;
+    if constexpr (N > dist_idx::kDim) seg(v, dist_idx::bias).setConstant(bias);
+    return v;
+  }
+
   /// Process-noise densities σ² per tangent coordinate (Q = q · dt), N = 18 or 21 (bias).
   template <int N = dist_idx::kDim>
   Vec<Scalar, N> process_noise_density() const {
-    Vec<Scalar, N> q;
-    seg(q, dist_idx::pos).setConstant(sigma_pos * sigma_pos);
-    seg(q, dist_idx::vel).setConstant(sigma_vel * sigma_vel);
-    seg(q, dist_idx::att).setConstant(sigma_att * sigma_att);
-    seg(q, dist_idx::rate).setConstant(sigma_rate * sigma_rate);
-    seg(q, dist_idx::force).setConstant(force_density() * force_density());
-    seg(q, dist_idx::torque) = torque_density().cwiseAbs2();
-    if constexpr (N > dist_idx::kDim) seg(q, dist_idx::bias).setConstant(gyro_bias_density * gyro_bias_density);
-    return q;
+    return per_group<N>(sigma_pos * sigma_pos, sigma_vel * sigma_vel, sigma_att * sigma_att,
+                        sigma_rate * sigma_rate, Vec3<Scalar>::Constant(force_density() * force_density()),
+                        torque_density().cwiseAbs2(), gyro_bias_density * gyro_bias_density);
   }
   template <int N = dist_idx::kDim>
   Vec<Scalar, N> variance_caps() const {
-    Vec<Scalar, N> c;
-    seg(c, dist_idx::pos).setConstant(cap_pos);
-    seg(c, dist_idx::vel).setConstant(cap_vel);
-    seg(c, dist_idx::att).setConstant(cap_att);
-    seg(c, dist_idx::rate).setConstant(cap_rate);
-    seg(c, dist_idx::force).setConstant(force_limit() * force_limit());
-    seg(c, dist_idx::torque) = torque_limit().cwiseAbs2();
-    if constexpr (N > dist_idx::kDim) seg(c, dist_idx::bias).setConstant(max_gyro_bias * max_gyro_bias);
-    return c;
+    return per_group<N>(cap_pos, cap_vel, cap_att, cap_rate, Vec3<Scalar>::Constant(force_limit() * force_limit()),
+                        torque_limit().cwiseAbs2(), max_gyro_bias * max_gyro_bias);
   }
   template <int N = dist_idx::kDim>
   FilterConfig<Scalar, N> filter_config() const {

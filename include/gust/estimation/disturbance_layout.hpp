@@ -113,21 +113,22 @@ struct VehicleMeasurement {
 
   static VehicleMeasurement from_euler(const Vec3<Scalar>& p, const Vec3<Scalar>& v,
                                        const Vec3<Scalar>& rpy_in, const Vec3<Scalar>& omega) {
-    VehicleMeasurement m;
-    m.p_W = p;
-    m.v_W = v;
+    VehicleMeasurement m = with_vectors(p, v, omega);
     m.attitude_form = AttitudeForm::kEuler;
     m.rpy = rpy_in;
-    m.omega_B = omega;
     return m;
   }
   static VehicleMeasurement from_quaternion(const Vec3<Scalar>& p, const Vec3<Scalar>& v,
                                             const Quat<Scalar>& q, const Vec3<Scalar>& omega) {
+    VehicleMeasurement m = with_vectors(p, v, omega);
+    m.attitude_form = AttitudeForm::kQuaternion;
+    m.q_W_B = q;
+    return m;
+  }
+  static VehicleMeasurement with_vectors(const Vec3<Scalar>& p, const Vec3<Scalar>& v, const Vec3<Scalar>& omega) {
     VehicleMeasurement m;
     m.p_W = p;
     m.v_W = v;
-    m.attitude_form = AttitudeForm::kQuaternion;
-    m.q_W_B = q;
     m.omega_B = omega;
     return m;
   }

@@ -22,36 +22,44 @@
 namespace gust {
 
 namespace detail {
-/// Clips v into [−limit, limit] component-wise; true if anything was clipped.
-template <class Derived, typename Scalar>
-bool clip(Eigen::MatrixBase<Derived>&& v, Scalar limit) noexcept {
+template <typename Scalar>
+Scalar limit_at(Scalar limit, Eigen::Index) noexcept {
+  return limit;
+}
+template <typename Scalar>
+Scalar limit_at(const Vec3<Scalar>& limit, Eigen::Index i) noexcept {
+  return limit(i);
+}
+
+/// Clips v into [−limit, limit] component-wise (one limit, or one per component); true if
+/// anything was clipped.
+template <class Derived, class Limit>
+bool clip(Eigen::MatrixBase<Derived>&& v, const Limit& limit) noexcept {
   bool clipped = false;
   for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (v(i) > limit) {
-      v(i) = limit;
+    const auto l = limit_at(limit, i);
+    if (v(i) > l) {
+      v(i) = l;
       clipped = true;
-    } else if (v(i) < -limit) {
-      v(i) = -limit;
+    } else if (v(i) < -l) {
+      v(i) = -l;
       clipped = true;
     }
   }
   return clipped;
 }
 
-template <class Derived, typename Scalar>
-bool clip(Eigen::MatrixBase<Derived>&& v, const Vec3<Scalar>& limit) noexcept {
-  bool clipped = false;
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (v(i) > limit(i)) {
-      v(i) = limit(i);
-      clipped = true;
-    } else if (v(i) < -limit(i)) {
-      v(i) = -limit(i);
-      clipped = true;
-    }
-  }
-  return clipped;
-}
+/// What every measurement group of the disturbance filters shares: three tangent coordinates
+/// from TangentStart, a diagonal R and a χ² gate (0: off).
+template <typename Scalar, int TangentStart>
+struct AxisSelection {
+  static constexpr int kDim = 3;
+  static constexpr std::array<int, 3> kSelection{{TangentStart, TangentStart + 1, TangentStart + 2}};
+  Vec3<Scalar> variance = Vec3<Scalar>::Ones();
+  Scalar gate = Scalar(0);
+  Vec3<Scalar> noise_variance() const { return variance; }
+  Scalar gate_threshold() const { return gate; }
+};
 
 template <typename Scalar>
 Status check_components(const Vec3<Scalar>& z, MeasurementMask mask, Scalar max_abs) noexcept {
@@ -67,20 +75,14 @@ Status check_components(const Vec3<Scalar>& z, MeasurementMask mask, Scalar max_
 /// A 3-vector part of the state measured directly (p, v or ω): h(x) = x[StoredStart, +3),
 /// a selection of tangent coordinates [TangentStart, +3) with diagonal R.
 template <typename Scalar, int StoredStart, int TangentStart>
-struct DirectVectorMeasurement {
-  static constexpr int kDim = 3;
+struct DirectVectorMeasurement : detail::AxisSelection<Scalar, TangentStart> {
   using Measurement = Vec3<Scalar>;
-  static constexpr std::array<int, 3> kSelection{{TangentStart, TangentStart + 1, TangentStart + 2}};
-  Vec3<Scalar> variance = Vec3<Scalar>::Ones();
-  Scalar gate = Scalar(0);
   Scalar max_abs = std::numeric_limits<Scalar>::max();
 
   template <class State>
   Vec3<Scalar> innovation(const State& x, const Vec3<Scalar>& z) const {
     return z - x.template segment<3>(StoredStart);
   }
-  Vec3<Scalar> noise_variance() const { return variance; }
-  Scalar gate_threshold() const { return gate; }
   Status check(const Vec3<Scalar>& z, MeasurementMask mask) const {
     return detail::check_components(z, mask, max_abs);
   }
@@ -88,21 +90,14 @@ struct DirectVectorMeasurement {
 
 /// Euler angles measured directly (the EKF's attitude): ν = wrap(z − e) per angle, in (−π, π].
 template <typename Scalar, int StoredStart>
-struct EulerAttitudeMeasurement {
-  static constexpr int kDim = 3;
+struct EulerAttitudeMeasurement : detail::AxisSelection<Scalar, StoredStart> {  // Euclidean: stored = tangent
   using Measurement = Vec3<Scalar>;
-  // A Euclidean state: stored and tangent coordinates coincide.
-  static constexpr std::array<int, 3> kSelection{{StoredStart, StoredStart + 1, StoredStart + 2}};
-  Vec3<Scalar> variance = Vec3<Scalar>::Ones();
-  Scalar gate = Scalar(0);
 
   template <class State>
   Vec3<Scalar> innovation(const State& x, const Vec3<Scalar>& z) const {
     const auto e = x.template segment<3>(StoredStart);
     return Vec3<Scalar>(wrap_pi(z(0) - e(0)), wrap_pi(z(1) - e(1)), wrap_pi(z(2) - e(2)));
   }
-  Vec3<Scalar> noise_variance() const { return variance; }
-  Scalar gate_threshold() const { return gate; }
   Status check(const Vec3<Scalar>& z, MeasurementMask mask) const {
     return detail::check_components(z, mask, kMaxEulerAngle<Scalar>);
   }
@@ -112,12 +107,8 @@ struct EulerAttitudeMeasurement {
 /// (≈ the body-frame rotation vector), a selection of the chart coordinates. R is diagonal in
 /// the chart; for small tilts that equals the per-angle Euler variances of the EKF.
 template <typename Scalar, int StoredStart, int TangentStart>
-struct QuaternionAttitudeMeasurement {
-  static constexpr int kDim = 3;
+struct QuaternionAttitudeMeasurement : detail::AxisSelection<Scalar, TangentStart> {
   using Measurement = Quat<Scalar>;
-  static constexpr std::array<int, 3> kSelection{{TangentStart, TangentStart + 1, TangentStart + 2}};
-  Vec3<Scalar> variance = Vec3<Scalar>::Ones();
-  Scalar gate = Scalar(0);
 
   template <class State>
   Vec3<Scalar> innovation(const State& x, const Quat<Scalar>& z) const {
@@ -125,8 +116,6 @@ struct QuaternionAttitudeMeasurement {
     q.coeffs() = x.template segment<4>(StoredStart);
     return boxminus(z.normalized(), q);
   }
-  Vec3<Scalar> noise_variance() const { return variance; }
-  Scalar gate_threshold() const { return gate; }
   Status check(const Quat<Scalar>& z, MeasurementMask mask) const {
     if ((mask & 0x7u) == 0u) return Status::kOk;
     if ((mask & 0x7u) != 0x7u) return Status::kInvalidArgument;  // a rotation is all or nothing

@@ -55,24 +55,10 @@ template <typename Scalar, int N>
 VehicleParams<Scalar, N> autopilot_frame(Scalar mass, Scalar arm_length, const Mat3<Scalar>& inertia,
                                          const RotorMap<Scalar>& map, Scalar voltage_nominal,
                                          const AutopilotMotor (&motors)[N]) {
-  VehicleParams<Scalar, N> p;
-  p.mass = mass;
-  p.inertia = inertia;
   const Scalar deg = Scalar(EIGEN_PI) / Scalar(180);
-  for (int i = 0; i < N; ++i) {
-    const AutopilotMotor& m = motors[i];
-    const Scalar azimuth = -Scalar(m.angle_cw_deg) * deg;
-    Scalar x = arm_length * std::cos(azimuth), y = arm_length * std::sin(azimuth);
-    // Snap the rounding residue of cos(π/2) & co. so symmetric layouts are exactly symmetric.
-    const Scalar snap = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * std::abs(arm_length);
-    if (std::abs(x) < snap) x = Scalar(0);
-    if (std::abs(y) < snap) y = Scalar(0);
-    p.rotor_position_B.col(i) << x, y, Scalar(0);
-    p.rotor_spin[static_cast<std::size_t>(i)] = m.spin;
-  }
-  p.set_rotor_maps(map);
-  p.voltage_nominal = voltage_nominal;
-  return p;
+  return circular_multirotor<Scalar, N>(
+      mass, arm_length, inertia, map, voltage_nominal,
+      [&](int i) { return -Scalar(motors[i].angle_cw_deg) * deg; }, [&](int i) { return motors[i].spin; });
 }
 
 /// PX4 "Quadrotor x": rotor i = PX4 motor i + 1 (CA_ROTORi).

@@ -163,34 +163,45 @@ struct VehicleParams {
   }
 };
 
-/// A regular multirotor: N rotors on a circle of radius `arm_length` in the body x-y plane,
-/// rotor i at azimuth `first_azimuth + i · 2π/N` (counter-clockwise from +x_B seen from
-/// above), spins alternating from `first_spin`, all with the same rotor map.
-template <typename Scalar, int N>
-VehicleParams<Scalar, N> regular_multirotor(Scalar mass, Scalar arm_length,
-                                            const Mat3<Scalar>& inertia,
-                                            const RotorMap<Scalar>& map, Scalar voltage_nominal,
-                                            Scalar first_azimuth, RotorSpin first_spin) {
-  static_assert(N % 2 == 0, "alternating spins need an even number of rotors");
+/// A multirotor with N rotors on a circle of radius `arm_length` in the body x-y plane, rotor i
+/// at azimuth `azimuth(i)` [rad] (counter-clockwise from +x_B seen from above) and spinning
+/// `spin(i)`, all with the same rotor map: the layout behind every preset.
+template <typename Scalar, int N, class Azimuth, class Spin>
+VehicleParams<Scalar, N> circular_multirotor(Scalar mass, Scalar arm_length, const Mat3<Scalar>& inertia,
+                                             const RotorMap<Scalar>& map, Scalar voltage_nominal,
+                                             Azimuth azimuth, Spin spin) {
   VehicleParams<Scalar, N> p;
   p.mass = mass;
   p.inertia = inertia;
-  const Scalar two_pi = Scalar(2) * Scalar(EIGEN_PI);
   for (int i = 0; i < N; ++i) {
-    const Scalar az = first_azimuth + two_pi * Scalar(i) / Scalar(N);
+    const Scalar az = azimuth(i);
     Scalar x = arm_length * std::cos(az), y = arm_length * std::sin(az);
     // Snap the rounding residue of cos(π/2) & co. so symmetric layouts are exactly symmetric.
     const Scalar snap = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * std::abs(arm_length);
     if (std::abs(x) < snap) x = Scalar(0);
     if (std::abs(y) < snap) y = Scalar(0);
     p.rotor_position_B.col(i) << x, y, Scalar(0);
-    const bool same = i % 2 == 0;
-    p.rotor_spin[static_cast<std::size_t>(i)] =
-        same ? first_spin : (first_spin == RotorSpin::kCcw ? RotorSpin::kCw : RotorSpin::kCcw);
+    p.rotor_spin[static_cast<std::size_t>(i)] = spin(i);
   }
   p.set_rotor_maps(map);
   p.voltage_nominal = voltage_nominal;
   return p;
+}
+
+/// A regular multirotor: rotor i at azimuth `first_azimuth + i · 2π/N`, spins alternating
+/// from `first_spin`.
+template <typename Scalar, int N>
+VehicleParams<Scalar, N> regular_multirotor(Scalar mass, Scalar arm_length,
+                                            const Mat3<Scalar>& inertia,
+                                            const RotorMap<Scalar>& map, Scalar voltage_nominal,
+                                            Scalar first_azimuth, RotorSpin first_spin) {
+  static_assert(N % 2 == 0, "alternating spins need an even number of rotors");
+  const Scalar two_pi = Scalar(2) * Scalar(EIGEN_PI);
+  const RotorSpin other = first_spin == RotorSpin::kCcw ? RotorSpin::kCw : RotorSpin::kCcw;
+  return circular_multirotor<Scalar, N>(
+      mass, arm_length, inertia, map, voltage_nominal,
+      [&](int i) { return first_azimuth + two_pi * Scalar(i) / Scalar(N); },
+      [&](int i) { return i % 2 == 0 ? first_spin : other; });
 }
 
 /// Quad-+: rotors 0 front (+x_B), 1 left (+y_B), 2 back, 3 right; front and back spin
