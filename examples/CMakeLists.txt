@@ -146,3 +146,24 @@ if(CLI11_FOUND)
     include(${CMAKE_CURRENT_SOURCE_DIR}/tool_tests.cmake)
   endif()
 endif()
+
+# gust_replay (and gust_tune): flight-log replay through the disturbance estimator and noise
+# tuning fitted to a log (docs/replay.md). Their vehicle, tuning and CSV-mapping files go through
+# yaml-cpp (Debian: libyaml-cpp-dev); without it the two tools are skipped. The estimator side
+# (replay_run.cpp) is compiled with the build's optimisation, since it is the replay's hot loop;
+# the files, arguments and printing are compiled without.
+find_package(yaml-cpp QUIET)
+if(CLI11_FOUND AND NOT yaml-cpp_FOUND)
+  message(STATUS "gust: yaml-cpp not found (Debian: libyaml-cpp-dev): gust_replay and gust_tune are not built")
+endif()
+if(CLI11_FOUND AND yaml-cpp_FOUND)
+  add_library(gust_replay_common STATIC replay/replay_run.cpp replay/replay_files.cpp)
+  target_include_directories(gust_replay_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(gust_replay_common PUBLIC gust::gust PRIVATE gust_project_options yaml-cpp)
+  add_executable(gust_replay gust_replay.cpp)
+  target_link_libraries(gust_replay PRIVATE gust_replay_common gust_project_options CLI11::CLI11)
+  set_source_files_properties(replay/replay_files.cpp gust_replay.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  if(GUST_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/replay_tests.cmake)
+  endif()
+endif()

@@ -1,0 +1,57 @@
+# CTest cases of gust_replay (included from examples/CMakeLists.txt). The logs come from a
+# simulator run: gust_tests_sim's hidden case "[.replay_files]" writes it as a PX4 ULog (whole
+# and with its tail cut), as CSV in ENU/FLU and in NED/FRD, and the estimate of the same run fed
+# directly to the front end; gust_replay must reproduce that estimate to 1e-9 from each file.
+set(replay_dir ${CMAKE_CURRENT_BINARY_DIR}/replay_test)
+file(MAKE_DIRECTORY ${replay_dir})
+set(replay_check ${CMAKE_CURRENT_SOURCE_DIR}/check_tool.cmake)
+add_test(NAME examples/gust_replay/write_logs
+         COMMAND $<TARGET_FILE:gust_tests_sim> "ulog replay: write the logs of the tool tests")
+set_tests_properties(examples/gust_replay/write_logs PROPERTIES ENVIRONMENT GUST_REPLAY_DIR=${replay_dir}
+                     FIXTURES_SETUP gust_replay_logs)
+
+set(csv_columns "time: time_s\nposition: [px, py, pz]\nvelocity: [vx, vy, vz]\nquaternion: [qw, qx, qy, qz]\n")
+string(APPEND csv_columns "rates: [wx, wy, wz]\ninput: esc\ncommands: [m0, m1, m2, m3]\nvoltage: vbat\n")
+file(WRITE ${replay_dir}/enu.yaml "frame: enu_flu\n${csv_columns}")
+file(WRITE ${replay_dir}/ned.yaml "frame: ned_frd\n${csv_columns}")
+file(WRITE ${replay_dir}/bad_key.yaml "frame: enu_flu\ncolour: blue\n${csv_columns}")
+file(WRITE ${replay_dir}/vehicle.yaml "preset: hummingbird_700g\nmass: 0.7\n")
+file(WRITE ${replay_dir}/not_a_log.ulg "time,x\n0,1\n")
+
+# gust_replay_case(<name> CODE <exit status> ARGS a|b [OUT text] [ERR text] [FILE path])
+function(gust_replay_case name)
+  cmake_parse_arguments(C "" "CODE;ARGS;OUT;ERR;FILE" "" ${ARGN})
+  set(defs -DEXE=$<TARGET_FILE:gust_replay> -DEXPECT_CODE=${C_CODE} "-DARGS=${C_ARGS}")
+  foreach(pair OUT:EXPECT_OUT ERR:EXPECT_ERR FILE:EXPECT_FILE)
+    string(REPLACE ":" ";" kv ${pair})
+    list(GET kv 0 key)
+    list(GET kv 1 var)
+    if(DEFINED C_${key})
+      list(APPEND defs "-D${var}=${C_${key}}")
+    endif()
+  endforeach()
+  add_test(NAME examples/gust_replay/${name} COMMAND ${CMAKE_COMMAND} ${defs} -P ${replay_check})
+  set_tests_properties(examples/gust_replay/${name} PROPERTIES FIXTURES_REQUIRED gust_replay_logs)
+endfunction()
+
+set(ref --compare|${replay_dir}/sim_direct.csv|--tolerance|1e-9)
+gust_replay_case(ulog_matches_direct CODE 0
+                 ARGS ${replay_dir}/sim.ulg|--vehicle|${replay_dir}/vehicle.yaml|--out|${replay_dir}/sim_replay.csv|--plot|${replay_dir}/sim.svg|${ref}
+                 OUT "logger dropout of 50 ms" FILE ${replay_dir}/sim.svg)
+gust_replay_case(ulog_truncated CODE 0 ARGS ${replay_dir}/sim_truncated.ulg|--out|${replay_dir}/trunc.csv|${ref}
+                 OUT "warning: truncated at byte")
+gust_replay_case(csv_enu_flu CODE 0 ARGS ${replay_dir}/sim_enu.csv|--csv-config|${replay_dir}/enu.yaml|--out|${replay_dir}/enu_replay.csv|${ref}
+                 OUT "frame enu_flu")
+gust_replay_case(csv_ned_frd CODE 0 ARGS ${replay_dir}/sim_ned.csv|--csv-config|${replay_dir}/ned.yaml|--out|${replay_dir}/ned_replay.csv|${ref}
+                 OUT "frame ned_frd")
+gust_replay_case(csv_bad_key CODE 1 ARGS ${replay_dir}/sim_enu.csv|--csv-config|${replay_dir}/bad_key.yaml
+                 ERR "unknown key 'colour'")
+gust_replay_case(missing_topic CODE 1 ARGS ${replay_dir}/sim.ulg|--input|normalized|--out|${replay_dir}/x.csv
+                 ERR "the log has no vehicle_thrust_setpoint")
+gust_replay_case(not_a_log CODE 1 ARGS ${replay_dir}/not_a_log.ulg ERR "not a ULog file at byte 0")
+gust_replay_case(ukf CODE 0 ARGS ${replay_dir}/sim.ulg|--filter|ukf|--out|${replay_dir}/sim_ukf.csv|--quiet)
+gust_replay_case(usage CODE 2 ARGS ${replay_dir}/sim.ulg|--filter|kalman ERR "--filter")
+gust_replay_case(help CODE 0 ARGS --help OUT "--csv-config")
+if(EXISTS /dev/full)
+  gust_replay_case(write_failure CODE 1 ARGS ${replay_dir}/sim.ulg|--out|/dev/full ERR "error writing /dev/full")
+endif()
