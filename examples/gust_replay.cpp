@@ -137,9 +137,11 @@ int main(int argc, char** argv) {
     }
     if (!a.compare.empty()) {
       std::size_t matched = 0;
-      const double d = gust_examples::compare_force(a.compare, out.rows, matched);
-      std::printf("compare with %s: %zu of %zu steps matched, max |f - f_ref| = %.3g N (tolerance %.3g)\n",
-                  a.compare.c_str(), matched, out.rows.size(), d, a.tolerance);
+      double rms = 0, nees = 0;
+      const double d = gust_examples::compare_force(a.compare, out.rows, matched, rms, nees);
+      std::printf("compare with %s: %zu of %zu steps matched, max |f - f_ref| = %.3g N (tolerance %.3g), "
+                  "RMS %.3g N, NEES/dof %.3g\n",
+                  a.compare.c_str(), matched, out.rows.size(), d, a.tolerance, rms, nees);
       if (matched == 0 || !(d <= a.tolerance)) return 4;
     }
   } catch (const std::exception& e) {

@@ -55,3 +55,15 @@ gust_replay_case(help CODE 0 ARGS --help OUT "--csv-config")
 if(EXISTS /dev/full)
   gust_replay_case(write_failure CODE 1 ARGS ${replay_dir}/sim.ulg|--out|/dev/full ERR "error writing /dev/full")
 endif()
+
+# gust_tune: a short search on the simulator log writes a tuning file that gust_replay reads.
+add_test(NAME examples/gust_tune/fit
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:gust_tune> -DEXPECT_CODE=0
+                 "-DARGS=${replay_dir}/sim.ulg|--max-evals|12|--out|${replay_dir}/tuning.yaml"
+                 "-DEXPECT_OUT=NIS/dof position" -DEXPECT_FILE=${replay_dir}/tuning.yaml -P ${replay_check})
+set_tests_properties(examples/gust_tune/fit PROPERTIES FIXTURES_REQUIRED gust_replay_logs FIXTURES_SETUP gust_tune_file)
+gust_replay_case(with_fitted_tuning CODE 0 ARGS ${replay_dir}/sim.ulg|--tuning|${replay_dir}/tuning.yaml|--out|${replay_dir}/tuned.csv
+                 OUT "healthy")
+set_tests_properties(examples/gust_replay/with_fitted_tuning PROPERTIES FIXTURES_REQUIRED "gust_replay_logs;gust_tune_file")
+add_test(NAME examples/gust_tune/usage COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:gust_tune> -DEXPECT_CODE=2
+         "-DARGS=x.ulg|--max-evals|abc" "-DEXPECT_ERR=--max-evals" -P ${replay_check})

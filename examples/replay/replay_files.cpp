@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include <Eigen/Cholesky>
 #include <yaml-cpp/yaml.h>
 
 #include "common/svg_plot.hpp"
@@ -171,6 +172,8 @@ void write_tuning(std::ostream& os, const gust::DisturbanceFilterConfig<double>&
   v3("meas_sigma_vel", t.meas_sigma_vel);
   v3("meas_sigma_att", t.meas_sigma_att);
   v3("meas_sigma_rate", t.meas_sigma_rate);
+  e << YAML::Key << "sigma_vel" << YAML::Value << t.sigma_vel;
+  e << YAML::Key << "sigma_rate" << YAML::Value << t.sigma_rate;
   e << YAML::EndMap;
   os << e.c_str() << '\n';
 }
@@ -414,7 +417,8 @@ std::string summary_text(const gust::io::ReplayLog& log, const ReplayOutput& out
   return o.str();
 }
 
-double compare_force(const std::string& ref_path, const std::vector<gust::io::ReplayRow>& rows, std::size_t& matched) {
+double compare_force(const std::string& ref_path, const std::vector<gust::io::ReplayRow>& rows, std::size_t& matched,
+                     double& rms, double& nees, double from_t) {
   std::ifstream in(ref_path);
   if (!in) throw std::runtime_error(ref_path + ": cannot be read");
   std::string line;
@@ -426,14 +430,20 @@ double compare_force(const std::string& ref_path, const std::vector<gust::io::Re
       throw std::runtime_error(ref_path + ": rows must be t,f_x,f_y,f_z");
     ref[std::llround(v[0] * 1e6)] = Eigen::Vector3d(v[1], v[2], v[3]);
   }
-  double d = 0;
+  double d = 0, sq = 0, ne = 0;
   matched = 0;
   for (const auto& r : rows) {
     const auto it = ref.find(std::llround(r.t * 1e6));
-    if (it == ref.end()) continue;
+    if (it == ref.end() || r.t < from_t) continue;
     ++matched;
-    d = std::max(d, (r.estimate.force_W - it->second).cwiseAbs().maxCoeff());
+    const Eigen::Vector3d e = r.estimate.force_W - it->second;
+    d = std::max(d, e.cwiseAbs().maxCoeff());
+    sq += e.squaredNorm();
+    const Eigen::LLT<Eigen::Matrix3d> llt(r.estimate.force_cov);
+    if (llt.info() == Eigen::Success) ne += e.dot(llt.solve(e)) / 3.0;
   }
+  rms = matched ? std::sqrt(sq / static_cast<double>(matched)) : 0.0;
+  nees = matched ? ne / static_cast<double>(matched) : 0.0;
   return d;
 }
 

@@ -48,8 +48,10 @@ const char* replay_csv_header();
 std::string summary_text(const gust::io::ReplayLog& log, const ReplayOutput& out);
 
 /// Largest |f̂ − f_ref| over the rows whose time matches one of `ref_path` (t,f_x,f_y,f_z);
-/// `matched` is how many did (a row's time within 1 µs).
-double compare_force(const std::string& ref_path, const std::vector<gust::io::ReplayRow>& rows, std::size_t& matched);
+/// `matched` is how many did (a row's time within 1 µs), `rms` the RMS of |f̂ − f_ref| and
+/// `nees` the mean of (f̂ − f_ref)ᵀ P_f⁻¹ (f̂ − f_ref) / 3 over them (1 when σ is honest).
+double compare_force(const std::string& ref_path, const std::vector<gust::io::ReplayRow>& rows, std::size_t& matched,
+                     double& rms, double& nees, double from_t = -1e300);
 
 /// An SVG plot of the force estimate with ±2σ, the torque and the health state.
 void plot_replay_svg(const std::string& path, const std::string& title, const std::vector<gust::io::ReplayRow>& rows);

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "gust/geometry/frames.hpp"
+#include "gust/geometry/so3.hpp"
 #include "gust/sim/scenario.hpp"
 #include "helpers/ulog_writer.hpp"
 
@@ -26,19 +28,25 @@ struct SimSample {
   gust::RigidBodyState<double> z;
   Eigen::Vector4d commands = Eigen::Vector4d::Zero();
   double voltage = 0.0;
+  Eigen::Vector3d f_true = Eigen::Vector3d::Zero();  ///< the simulator's external force at the call
 };
 
 /// Records every estimator call of a scenario run (the estimate it returns is not used).
 class SimRecorder final : public gust::sim::EstimatorAdapter<4> {
  public:
   const char* name() const noexcept override { return "recorder"; }
+  void attach(const gust::sim::Simulator<4>* sim) override { sim_ = sim; }
   void reset() override { samples.clear(); }
   gust::Status update(double t, const gust::sim::StateMeasurement& z, const Eigen::Vector4d& u, double v) override {
-    samples.push_back({static_cast<std::uint64_t>(std::llround(t * 1e6)), z.state, u, v});
+    samples.push_back({static_cast<std::uint64_t>(std::llround(t * 1e6)), z.state, u, v,
+                       sim_ != nullptr ? sim_->truth().f_ext_W : Eigen::Vector3d::Zero()});
     return gust::Status::kOk;
   }
   gust::WrenchEstimate<double> estimate() const override { return {}; }
   std::vector<SimSample> samples;
+
+ private:
+  const gust::sim::Simulator<4>* sim_ = nullptr;
 };
 
 struct Px4LogOptions {
@@ -46,6 +54,10 @@ struct Px4LogOptions {
   std::size_t dropout_at = 150;     ///< calls [dropout_at, dropout_at + dropout_calls) are lost
   std::size_t dropout_calls = 5;
   std::uint16_t pwm_min = 1000, pwm_max = 2000;
+  /// White noise added to what is logged (σ of p [m], v [m/s], attitude [rad], rates [rad/s]):
+  /// a state estimator of known noise, for gust_tune's check.
+  double noise_pos = 0, noise_vel = 0, noise_att = 0, noise_rate = 0;
+  unsigned seed = 7;
 };
 
 /// One kept call as logged, in gust's frames (float32-rounded where PX4 logs floats).
@@ -55,6 +67,7 @@ struct LoggedSample {
   Eigen::Quaterniond q;  ///< the attitude held at t (logged at 50 Hz)
   Eigen::Vector4d commands;  ///< normalised, or PWM µs with older_topics
   double voltage = 0.0;      ///< held at t (logged at 10 Hz)
+  Eigen::Vector3d f_true;    ///< the simulator's external force (not logged)
 };
 
 class Px4SimLog {
@@ -92,11 +105,20 @@ class Px4SimLog {
     w.add_logged(0, 5, "battery_status");
     w.log('6', 0, "[gust] simulated flight");
 
+    std::mt19937 gen(opt_.seed);
+    std::normal_distribution<double> nd(0.0, 1.0);
+    const auto noise = [&](double sd) { return Eigen::Vector3d(sd * nd(gen), sd * nd(gen), sd * nd(gen)); };
     Eigen::Quaternionf q_held(1, 0, 0, 0);
     float v_held = 0.0f;
     Eigen::Vector3f w_held = Eigen::Vector3f::Zero();  // older logs: the rates come with the attitude
     for (std::size_t k = 0; k < samples.size(); ++k) {
-      const SimSample& s = samples[k];
+      SimSample s = samples[k];
+      if (opt_.noise_pos > 0) {
+        s.z.p_W += noise(opt_.noise_pos);
+        s.z.v_W += noise(opt_.noise_vel);
+        s.z.q_W_B = (s.z.q_W_B * gust::quaternion_exp(noise(opt_.noise_att))).normalized();
+        s.z.omega_B += noise(opt_.noise_rate);
+      }
       if (k == opt_.dropout_at) w.dropout(static_cast<std::uint16_t>(10 * opt_.dropout_calls));
       if (k >= opt_.dropout_at && k < opt_.dropout_at + opt_.dropout_calls) continue;
       const std::uint64_t t = s.t_us;
@@ -148,6 +170,7 @@ class Px4SimLog {
       l.q = gust::attitude_ned_frd_to_enu_flu(q_held.cast<double>());
       l.commands = cmd.cast<double>();
       l.voltage = static_cast<double>(v_held);
+      l.f_true = s.f_true;
       // The attitude is held for at most 20 ms: within the replay's 50 ms freshness.
       logged.push_back(l);
     }

@@ -8,6 +8,8 @@
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
+#include <memory>
+#include <random>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -28,17 +30,58 @@ namespace {
 using ReplayEkf = gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4>;
 using ReplayUkf = gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4>;
 
-// The weight drop at 2 s of a 4 s hover, mocap grade, recorded at every estimator call.
+// A weight drop at half time of a hover, mocap grade, recorded at every estimator call.
+std::vector<gust_test::SimSample> record_weight_drop(double duration) {
+  const auto scenario = gust::sim::weight_drop_scenario(gust::sim::StateSensorParams::mocap(), duration / 2, duration);
+  gust::PidPositionController<double> pid;
+  gust_test::SimRecorder rec;
+  gust::sim::RunOptions opt;
+  opt.keep_trace = false;
+  gust::sim::run_scenario<4>(scenario, pid, &rec, opt);
+  return rec.samples;
+}
+
+// An external force that is a random walk of known density [N/√s] per world axis.
+class ReplayRandomWalkForce final : public gust::sim::Disturbance {
+ public:
+  explicit ReplayRandomWalkForce(double density) : density_(density) {}
+  const char* name() const noexcept override { return "random_walk_force"; }
+  void apply(const gust::sim::DisturbanceContext&, Eigen::Vector3d& f_W, Eigen::Vector3d&) const override { f_W += f_; }
+  void advance(double, double dt) override {
+    for (int i = 0; i < 3; ++i) f_(i) += density_ * std::sqrt(dt) * nd_(gen_);
+  }
+  void reset(std::uint64_t seed) override {
+    gen_.seed(static_cast<unsigned>(seed) + 99u);
+    f_.setZero();
+  }
+
+ private:
+  double density_;
+  Eigen::Vector3d f_ = Eigen::Vector3d::Zero();
+  std::mt19937 gen_{1};
+  std::normal_distribution<double> nd_{0.0, 1.0};
+};
+
+// gust_tune's check: a hover with a random-walk force of 0.3 m/s²/√s (× the mass) and a state
+// estimator without delay or drift, to which Px4SimLog adds white noise of known σ.
+std::vector<gust_test::SimSample> record_random_walk(double duration) {
+  auto scenario = gust::sim::hover_scenario(duration, gust::sim::StateSensorParams::perfect());
+  scenario.imu = gust::sim::ImuParams::perfect();
+  const double density = 0.3 * scenario.sim.vehicle.mass;
+  scenario.add_disturbances = [density](gust::sim::Simulator<4>& sim) {
+    sim.add_disturbance(std::make_unique<ReplayRandomWalkForce>(density));
+  };
+  gust::PidPositionController<double> pid;
+  gust_test::SimRecorder rec;
+  gust::sim::RunOptions opt;
+  opt.keep_trace = false;
+  gust::sim::run_scenario<4>(scenario, pid, &rec, opt);
+  return rec.samples;
+}
+
+// The weight drop at 2 s of a 4 s hover.
 const std::vector<gust_test::SimSample>& replay_sim_run() {
-  static const std::vector<gust_test::SimSample> samples = [] {
-    const auto scenario = gust::sim::weight_drop_scenario(gust::sim::StateSensorParams::mocap(), 2.0, 4.0);
-    gust::PidPositionController<double> pid;
-    gust_test::SimRecorder rec;
-    gust::sim::RunOptions opt;
-    opt.keep_trace = false;
-    gust::sim::run_scenario<4>(scenario, pid, &rec, opt);
-    return rec.samples;
-  }();
+  static const std::vector<gust_test::SimSample> samples = record_weight_drop(4.0);
   return samples;
 }
 
@@ -148,11 +191,23 @@ TEST_CASE("ulog replay: a missing topic names it and the alternatives", "[sim][i
   CHECK(error.find("no vehicle_thrust_setpoint") != std::string::npos);
 }
 
-// Writes the logs and the directly fed reference for gust_replay's CTest cases (examples/).
+// Writes the logs and the directly fed reference for gust_replay's CTest cases (examples/);
+// GUST_REPLAY_SECONDS sets another duration (a long log to time the replay on).
 TEST_CASE("ulog replay: write the logs of the tool tests", "[.replay_files]") {
   const char* dir = std::getenv("GUST_REPLAY_DIR");
   REQUIRE(dir != nullptr);
-  const gust_test::Px4SimLog log(replay_sim_run(), {});
+  const char* seconds = std::getenv("GUST_REPLAY_SECONDS");
+  const char* scenario = std::getenv("GUST_REPLAY_SCENARIO");
+  const bool walk = scenario != nullptr && std::string(scenario) == "random_walk";
+  gust_test::Px4LogOptions o;
+  if (walk) {
+    o.noise_pos = 0.005, o.noise_vel = 0.03, o.noise_att = 0.005, o.noise_rate = 0.01;
+    o.dropout_calls = 0;
+  }
+  const double duration = seconds != nullptr ? std::atof(seconds) : 4.0;
+  const gust_test::Px4SimLog log(walk ? record_random_walk(duration)
+                                      : seconds != nullptr ? record_weight_drop(duration) : replay_sim_run(),
+                                 o);
   const std::string d(dir);
   REQUIRE(log.writer.save(d + "/sim.ulg"));
   REQUIRE(log.writer.save(d + "/sim_truncated.ulg", log.writer.bytes.size() - 7));
@@ -163,6 +218,11 @@ TEST_CASE("ulog replay: write the logs of the tool tests", "[.replay_files]") {
   for (const auto& r : direct)
     std::fprintf(f, "%.6f,%.17g,%.17g,%.17g\n", r.t, r.estimate.force_W(0), r.estimate.force_W(1), r.estimate.force_W(2));
   REQUIRE(std::fclose(f) == 0);
+  std::FILE* tr = std::fopen((d + "/sim_truth.csv").c_str(), "w");
+  REQUIRE(tr != nullptr);
+  std::fprintf(tr, "t,f_x,f_y,f_z\n");
+  for (const auto& l : log.logged) std::fprintf(tr, "%.6f,%.17g,%.17g,%.17g\n", l.t, l.f_true(0), l.f_true(1), l.f_true(2));
+  REQUIRE(std::fclose(tr) == 0);
   // The same run as CSV, in both frame conventions (the tool's column mapping).
   for (const bool ned : {false, true}) {
     std::FILE* c = std::fopen((d + (ned ? "/sim_ned.csv" : "/sim_enu.csv")).c_str(), "w");
