@@ -4,6 +4,7 @@ hand-shaped byte strings per target that decode (fuzz_input.hpp) into plausible 
 sequences, plus a deterministic pseudo-random one. The CSV seeds are written by hand."""
 import os
 import random
+import struct
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 NORMAL = 200  # a selector byte >= 13: "centre + unit * scale"
@@ -54,7 +55,50 @@ def generic_seeds(target, seed, n):
     write(target, "small", bytes([1, 2, 3, 4] + [NORMAL, 0, 0x80] * 20))
 
 
+def ulog_message(kind, payload):
+    return struct.pack("<HB", len(payload), ord(kind)) + payload
+
+
+def ulog_seeds(target):
+    """Small PX4-like logs: header, flag bits, formats (one nested), info, a parameter, two
+    instances of a topic, data, a dropout, a sync marker; and the same cut short."""
+    head = bytes([0x55, 0x4C, 0x6F, 0x67, 0x01, 0x12, 0x35, 0x01]) + struct.pack("<Q", 0)
+    flags = ulog_message("B", bytes(40))
+    key = b"char[3] sys_name"
+    info = ulog_message("I", bytes([len(key)]) + key + b"PX4")
+    pkey = b"float MPC_THR_HOVER"
+    param = ulog_message("P", bytes([len(pkey)]) + pkey + struct.pack("<f", 0.5))
+    fmts = [b"vehicle_local_position:uint64_t timestamp;float x;float y;float z;float vx;float vy;float vz;",
+            b"vehicle_attitude:uint64_t timestamp;float[4] q;",
+            b"vehicle_angular_velocity:uint64_t timestamp;float[3] xyz;",
+            b"actuator_motors:uint64_t timestamp;float[4] control;",
+            b"battery_status:uint64_t timestamp;float voltage_v;",
+            b"esc_report:uint64_t timestamp;int32_t esc_rpm;",
+            b"esc_status:uint64_t timestamp;esc_report[2] esc;"]
+    defs = b"".join(ulog_message("F", f) for f in fmts)
+    names = [b"vehicle_local_position", b"vehicle_attitude", b"vehicle_angular_velocity", b"actuator_motors",
+             b"battery_status", b"esc_status"]
+    subs = b"".join(ulog_message("A", struct.pack("<BH", 0, i) + n) for i, n in enumerate(names))
+    subs += ulog_message("A", struct.pack("<BH", 1, 6) + b"battery_status")
+    data = b""
+    for k in range(4):
+        t = struct.pack("<Q", 10000 * k)
+        data += ulog_message("D", struct.pack("<H", 4) + t + struct.pack("<f", 12.0))
+        data += ulog_message("D", struct.pack("<H", 3) + t + struct.pack("<4f", 0.5, 0.5, 0.5, 0.5))
+        data += ulog_message("D", struct.pack("<H", 1) + t + struct.pack("<4f", 1, 0, 0, 0))
+        data += ulog_message("D", struct.pack("<H", 2) + t + struct.pack("<3f", 0, 0, 0))
+        data += ulog_message("D", struct.pack("<H", 0) + t + struct.pack("<6f", 0, 0, -1, 0, 0, 0))
+    data += ulog_message("O", struct.pack("<H", 20))
+    data += ulog_message("D", struct.pack("<H", 5) + struct.pack("<Q", 1) + struct.pack("<QiQi", 1, 5, 2, 6))
+    data += ulog_message("S", bytes([0x2F, 0x73, 0x13, 0x20, 0x25, 0x0C, 0xBB, 0x12]))
+    log = head + flags + info + param + defs + subs + data
+    write(target, "px4_like", log)
+    write(target, "truncated", log[:-5])
+    write(target, "header_only", head + flags)
+
+
 if __name__ == "__main__":
+    ulog_seeds("ulog")
     estimator_seeds("ekf_front_end")
     estimator_seeds("ukf_front_end")
     mpc_seeds("mpc_controller")

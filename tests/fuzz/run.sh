@@ -2,7 +2,7 @@
 # Builds and runs gust's libFuzzer targets (outside the CMake build and CI; docs/robustness.md,
 # section "Fuzzing").
 #   tests/fuzz/run.sh [target|all] [seconds]     (defaults: all, 600)
-# Targets: ekf_front_end ukf_front_end mpc_controller qp guidance thrust_stand_csv.
+# Targets: ekf_front_end ukf_front_end mpc_controller qp guidance thrust_stand_csv ulog.
 # Each target is built with Debian's clang (installed with apt-get when missing) with
 # -fsanitize=fuzzer,address,undefined -O1 -g into build/fuzz/, and run for `seconds` with
 # -max_total_time on the corpus build/fuzz/corpus/<target> (new inputs go there) seeded from
@@ -14,7 +14,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 target="${1:-all}"
 seconds="${2:-600}"
-all_targets="ekf_front_end ukf_front_end mpc_controller qp guidance thrust_stand_csv"
+all_targets="ekf_front_end ukf_front_end mpc_controller qp guidance thrust_stand_csv ulog"
 cxx="${CXX:-clang++}"
 nice_level="${JOBS_NICE:-10}"
 
@@ -47,6 +47,7 @@ run() {  # run <target>
   mkdir -p "$corpus" "$art" "$root/build/fuzz-logs"
   local max_len=1024
   [ "$t" = thrust_stand_csv ] && max_len=8192
+  [ "$t" = ulog ] && max_len=4096
   echo "== running $t for ${seconds} s (log: $log)" >&2
   local rc=0
   ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
