@@ -49,7 +49,9 @@ gust_replay_case(csv_bad_key CODE 1 ARGS ${replay_dir}/sim_enu.csv|--csv-config|
 gust_replay_case(missing_topic CODE 1 ARGS ${replay_dir}/sim.ulg|--input|normalized|--out|${replay_dir}/x.csv
                  ERR "the log has no vehicle_thrust_setpoint")
 gust_replay_case(not_a_log CODE 1 ARGS ${replay_dir}/not_a_log.ulg ERR "not a ULog file at byte 0")
-gust_replay_case(ukf CODE 0 ARGS ${replay_dir}/sim.ulg|--filter|ukf|--out|${replay_dir}/sim_ukf.csv|--quiet)
+gust_replay_case(ulog_ukf_matches_direct CODE 0
+                 ARGS ${replay_dir}/sim.ulg|--filter|ukf|--out|${replay_dir}/sim_ukf.csv|--compare|${replay_dir}/sim_direct_ukf.csv|--tolerance|1e-9
+                 OUT "max |f - f_ref| = 0 N")
 gust_replay_case(usage CODE 2 ARGS ${replay_dir}/sim.ulg|--filter|kalman ERR "--filter")
 gust_replay_case(help CODE 0 ARGS --help OUT "--csv-config")
 if(EXISTS /dev/full)

@@ -2,8 +2,9 @@
 // (tests/helpers/px4_sim_log.hpp: PX4 topics, NED/FRD, float32, topics at different rates, two
 // battery instances, a dropout), read back by gust's ULog reader, converted by
 // gust/io/px4_ulog.hpp and replayed by gust/io/replay.hpp (what gust_replay runs). The estimate
-// matches the same run fed directly to the front end to within 1e-9, for the EKF and the UKF,
-// for the current and the older topic names, and for the log with its tail cut off.
+// matches the same run fed directly to the front end to within 1e-9 (EKF here; the UKF in
+// gust_replay's CTest cases), for the current and the older topic names, and for the log with
+// its tail cut off.
 // The hidden case "[.replay_files]" writes the logs gust_replay's CTest cases read.
 #include <catch2/catch.hpp>
 
@@ -28,6 +29,9 @@
 namespace {
 
 using ReplayEkf = gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4>;
+// The UKF's replay is compared in gust_replay's CTest case ulog_ukf_matches_direct (against the
+// directly fed run written below), where its replay is compiled anyway: instantiating it here
+// too would cost the sanitizer build a quarter minute.
 using ReplayUkf = gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4>;
 
 // A weight drop at half time of a hover, mocap grade, recorded at every estimator call.
@@ -166,8 +170,8 @@ TEST_CASE("ulog replay: EKF estimate equals the run fed directly", "[sim][io][re
   check_round_trip<ReplayEkf>(false);
 }
 
-TEST_CASE("ulog replay: UKF and the older topic names", "[sim][io][replay]") {
-  check_round_trip<ReplayUkf>(true);
+TEST_CASE("ulog replay: the older topic names", "[sim][io][replay]") {
+  check_round_trip<ReplayEkf>(true);
 }
 
 TEST_CASE("ulog replay: a missing topic names it and the alternatives", "[sim][io][replay]") {
@@ -211,13 +215,16 @@ TEST_CASE("ulog replay: write the logs of the tool tests", "[.replay_files]") {
   const std::string d(dir);
   REQUIRE(log.writer.save(d + "/sim.ulg"));
   REQUIRE(log.writer.save(d + "/sim_truncated.ulg", log.writer.bytes.size() - 7));
-  const auto direct = replay_direct<ReplayEkf>(log.logged, false);
-  std::FILE* f = std::fopen((d + "/sim_direct.csv").c_str(), "w");
-  REQUIRE(f != nullptr);
-  std::fprintf(f, "t,f_x,f_y,f_z\n");
-  for (const auto& r : direct)
-    std::fprintf(f, "%.6f,%.17g,%.17g,%.17g\n", r.t, r.estimate.force_W(0), r.estimate.force_W(1), r.estimate.force_W(2));
-  REQUIRE(std::fclose(f) == 0);
+  const auto write_direct = [&](const std::vector<gust::io::ReplayRow>& direct, const std::string& name) {
+    std::FILE* f = std::fopen((d + name).c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fprintf(f, "t,f_x,f_y,f_z\n");
+    for (const auto& r : direct)
+      std::fprintf(f, "%.6f,%.17g,%.17g,%.17g\n", r.t, r.estimate.force_W(0), r.estimate.force_W(1), r.estimate.force_W(2));
+    REQUIRE(std::fclose(f) == 0);
+  };
+  write_direct(replay_direct<ReplayEkf>(log.logged, false), "/sim_direct.csv");
+  write_direct(replay_direct<ReplayUkf>(log.logged, false), "/sim_direct_ukf.csv");
   std::FILE* tr = std::fopen((d + "/sim_truth.csv").c_str(), "w");
   REQUIRE(tr != nullptr);
   std::fprintf(tr, "t,f_x,f_y,f_z\n");
