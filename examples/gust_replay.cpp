@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
       o.thrust_max = job.vehicle.thrust_max;
       o.torque_max = job.vehicle.torque_max;
       std::vector<std::string> notes;
-      log = gust_examples::load_ulog_log(a.input, o, notes);
+      log = gust_examples::load_ulog_log(a.input, o, notes, &job.vehicle);
       log.notes.insert(log.notes.end(), notes.begin(), notes.end());
     }
     const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -16,6 +16,7 @@ file(WRITE ${replay_dir}/enu.yaml "frame: enu_flu\n${csv_columns}")
 file(WRITE ${replay_dir}/ned.yaml "frame: ned_frd\n${csv_columns}")
 file(WRITE ${replay_dir}/bad_key.yaml "frame: enu_flu\ncolour: blue\n${csv_columns}")
 file(WRITE ${replay_dir}/vehicle.yaml "preset: hummingbird_700g\nmass: 0.7\n")
+file(WRITE ${replay_dir}/px4_quad.yaml "preset: px4_quad_x\nmass: 0.7\narm_length: 0.17\n")
 file(WRITE ${replay_dir}/not_a_log.ulg "time,x\n0,1\n")
 
 # gust_replay_case(<name> CODE <exit status> ARGS a|b [OUT text] [ERR text] [FILE path])
@@ -37,7 +38,11 @@ endfunction()
 set(ref --compare|${replay_dir}/sim_direct.csv|--tolerance|1e-9)
 gust_replay_case(ulog_matches_direct CODE 0
                  ARGS ${replay_dir}/sim.ulg|--vehicle|${replay_dir}/vehicle.yaml|--out|${replay_dir}/sim_replay.csv|--plot|${replay_dir}/sim.svg|${ref}
-                 OUT "logger dropout of 50 ms" FILE ${replay_dir}/sim.svg)
+                 OUT "agree with the vehicle file" FILE ${replay_dir}/sim.svg)
+# The log's rotor geometry (CA_ROTOR*) is the Hummingbird's "+": a PX4 quad-X vehicle file is flagged.
+gust_replay_case(rotor_mismatch CODE 0 ARGS ${replay_dir}/sim.ulg|--vehicle|${replay_dir}/px4_quad.yaml|--out|${replay_dir}/mm.csv
+                 OUT "warning: log rotor 0 at FRD")
+gust_replay_case(dropout_reported CODE 0 ARGS ${replay_dir}/sim.ulg|--out|${replay_dir}/d.csv OUT "logger dropout of 50 ms")
 gust_replay_case(ulog_truncated CODE 0 ARGS ${replay_dir}/sim_truncated.ulg|--out|${replay_dir}/trunc.csv|${ref}
                  OUT "warning: truncated at byte")
 gust_replay_case(csv_enu_flu CODE 0 ARGS ${replay_dir}/sim_enu.csv|--csv-config|${replay_dir}/enu.yaml|--out|${replay_dir}/enu_replay.csv|${ref}

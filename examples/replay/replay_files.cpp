@@ -329,8 +329,42 @@ gust::io::ReplayLog load_csv_log(const std::string& csv_path, const std::string&
   return log;
 }
 
+namespace {
+// The log's control-allocation geometry (FRD positions, KM > 0: counter-clockwise) against the
+// vehicle's rotor i (FLU).
+template <int N>
+void compare_rotors(const gust::io::UlogFile& f, const gust::VehicleParams<double, N>& v, std::vector<std::string>& notes) {
+  const double count = f.parameter("CA_ROTOR_COUNT", -1);
+  if (count < 0) return;
+  char b[200];
+  if (static_cast<int>(count) != N) {
+    std::snprintf(b, sizeof b, "warning: the log's CA_ROTOR_COUNT is %d, the vehicle has %d rotors", static_cast<int>(count), N);
+    notes.push_back(b);
+    return;
+  }
+  int agree = 0;
+  for (int i = 0; i < N; ++i) {
+    const std::string k = "CA_ROTOR" + std::to_string(i) + "_";
+    const double px = f.parameter(k + "PX", NAN), py = f.parameter(k + "PY", NAN), km = f.parameter(k + "KM", NAN);
+    if (!std::isfinite(px) || !std::isfinite(py)) return;
+    const Eigen::Vector3d r = v.rotor_position_B.col(i);
+    const bool ccw = v.rotor_spin[static_cast<std::size_t>(i)] == gust::RotorSpin::kCcw;
+    const bool same_dir = r.head<2>().norm() > 0 && std::abs(std::remainder(std::atan2(-py, px) - std::atan2(r(1), r(0)), 2 * M_PI)) < 0.1;
+    const bool same_spin = !std::isfinite(km) || (km > 0) == ccw;
+    if (same_dir && same_spin) {
+      ++agree;
+    } else {
+      std::snprintf(b, sizeof b, "warning: log rotor %d at FRD (%.3f, %.3f) %s, the vehicle's rotor %d at FLU (%.3f, %.3f) %s", i,
+                    px, py, km > 0 ? "CCW" : "CW", i, r(0), r(1), ccw ? "CCW" : "CW");
+      notes.push_back(b);
+    }
+  }
+  if (agree == N) notes.push_back("rotor geometry: the log's CA_ROTOR* parameters agree with the vehicle file");
+}
+}  // namespace
+
 gust::io::ReplayLog load_ulog_log(const std::string& path, const gust::io::Px4ReplayOptions& options,
-                                  std::vector<std::string>& notes) {
+                                  std::vector<std::string>& notes, const ReplayVehicle* vehicle) {
   const gust::io::UlogFile f = gust::io::read_ulog(path);
   if (!f.usable()) throw std::runtime_error(path + ": " + f.error.describe());
   if (!f.ok()) notes.push_back("warning: " + f.error.describe());
@@ -340,6 +374,10 @@ gust::io::ReplayLog load_ulog_log(const std::string& path, const gust::io::Px4Re
   for (const auto& d : f.dropouts)
     notes.push_back("logger dropout of " + std::to_string(d.duration_ms) + " ms after t = " +
                     std::to_string(static_cast<double>(d.after_timestamp) * 1e-6) + " s");
+  if (vehicle != nullptr) {
+    if (vehicle->rotors == 6) compare_rotors(f, vehicle->hexa, notes);
+    else compare_rotors(f, vehicle->quad, notes);
+  }
   gust::io::ReplayLog log;
   std::string error;
   if (!gust::io::px4_replay_log(f, options, &log, &error)) throw std::runtime_error(path + ": " + error);

@@ -35,9 +35,11 @@ gust::SensorGrade grade_by_name(const std::string& name);
 /// A CSV log mapped by `config_path` (YAML, see docs/replay.md): columns, units and frame.
 gust::io::ReplayLog load_csv_log(const std::string& csv_path, const std::string& config_path, int rotors);
 
-/// A PX4 ULog; warnings (skipped messages, a truncated tail) are appended to `notes`.
+/// A PX4 ULog; warnings (skipped messages, a truncated tail) are appended to `notes`, and, with
+/// `vehicle`, a comparison of the log's rotor geometry (CA_ROTOR_COUNT, CA_ROTORi_PX/PY/KM) with
+/// the vehicle's (a different motor order or spin is the usual mistake).
 gust::io::ReplayLog load_ulog_log(const std::string& path, const gust::io::Px4ReplayOptions& options,
-                                  std::vector<std::string>& notes);
+                                  std::vector<std::string>& notes, const ReplayVehicle* vehicle = nullptr);
 
 /// The replay's rows as CSV; false when the file could not be written completely.
 bool write_replay_csv(const std::string& path, const std::vector<gust::io::ReplayRow>& rows);

@@ -18,6 +18,7 @@
 
 #include "gust/geometry/frames.hpp"
 #include "gust/geometry/so3.hpp"
+#include "gust/model/vehicle.hpp"
 #include "gust/sim/scenario.hpp"
 #include "helpers/ulog_writer.hpp"
 
@@ -84,6 +85,14 @@ class Px4SimLog {
     UlogWriter& w = writer;
     w.info("sys_name", "gust-sim");
     w.param_int("CA_ROTOR_COUNT", 4);
+    // The simulated vehicle's geometry as PX4's control allocation states it (FRD, KM > 0: CCW).
+    const auto hb = gust::hummingbird_700g<double>();
+    for (int i = 0; i < 4; ++i) {
+      const std::string k = "CA_ROTOR" + std::to_string(i) + "_";
+      w.param_float(k + "PX", static_cast<float>(hb.rotor_position_B(0, i)));
+      w.param_float(k + "PY", static_cast<float>(-hb.rotor_position_B(1, i)));
+      w.param_float(k + "KM", hb.rotor_spin[static_cast<std::size_t>(i)] == gust::RotorSpin::kCcw ? 0.05f : -0.05f);
+    }
     w.param_float("MPC_THR_HOVER", 0.5f);
     w.format("vehicle_local_position:uint64_t timestamp;uint64_t timestamp_sample;bool xy_valid;bool z_valid;"
              "bool v_xy_valid;bool v_z_valid;float x;float y;float z;float vx;float vy;float vz;");
