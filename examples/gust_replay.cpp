@@ -28,7 +28,7 @@ struct Args {
   std::string out, summary, plot, compare;
   double tolerance = 1e-9, start = -1e300, stop = 1e300;
   int actuator_instance = 0, battery_instance = 0;
-  bool quiet = false;
+  bool quiet = false, progress = false;
 };
 
 bool ends_with(const std::string& s, const std::string& e) {
@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 255));
   app.add_option("--battery-instance", a.battery_instance, "multi_id of battery_status")->check(CLI::Range(0, 255));
   app.add_flag("--quiet", a.quiet, "no progress and no summary on stdout");
+  app.add_flag("--progress", a.progress, "show progress whatever the log's length (default: logs over 10 min)");
   const int parsed = gust_examples::parse_or_usage(app, argc, argv, "gust_replay");
   if (parsed != 0) return parsed < 0 ? 0 : parsed;
   if (a.out.empty()) a.out = (ends_with(a.input, ".ulg") || ends_with(a.input, ".csv") ? a.input.substr(0, a.input.size() - 4)
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
     const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // Progress on logs longer than ten minutes, on stderr, in tenths.
     int shown = -1;
-    if (!a.quiet && log.duration() > 600.0)
+    if (a.progress || (!a.quiet && log.duration() > 600.0))
       job.progress = [&](double f) {
         const int tenth = static_cast<int>(f * 10.0);
         if (tenth > shown) std::fprintf(stderr, "gust_replay: %d %%\n", 10 * (shown = tenth));

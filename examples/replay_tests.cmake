@@ -42,7 +42,8 @@ gust_replay_case(ulog_matches_direct CODE 0
 # The log's rotor geometry (CA_ROTOR*) is the Hummingbird's "+": a PX4 quad-X vehicle file is flagged.
 gust_replay_case(rotor_mismatch CODE 0 ARGS ${replay_dir}/sim.ulg|--vehicle|${replay_dir}/px4_quad.yaml|--out|${replay_dir}/mm.csv
                  OUT "warning: log rotor 0 at FRD")
-gust_replay_case(dropout_reported CODE 0 ARGS ${replay_dir}/sim.ulg|--out|${replay_dir}/d.csv OUT "logger dropout of 50 ms")
+gust_replay_case(dropout_reported CODE 0 ARGS ${replay_dir}/sim.ulg|--out|${replay_dir}/d.csv|--progress
+                 OUT "logger dropout of 50 ms" ERR "gust_replay: 100 %")
 gust_replay_case(ulog_truncated CODE 0 ARGS ${replay_dir}/sim_truncated.ulg|--out|${replay_dir}/trunc.csv|${ref}
                  OUT "warning: truncated at byte")
 gust_replay_case(csv_enu_flu CODE 0 ARGS ${replay_dir}/sim_enu.csv|--csv-config|${replay_dir}/enu.yaml|--out|${replay_dir}/enu_replay.csv|${ref}
