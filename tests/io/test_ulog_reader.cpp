@@ -1,13 +1,14 @@
 // The ULog reader (gust/io/ulog_reader.hpp) on logs written by tests/helpers/ulog_writer.hpp:
 // every message type round trip, nested formats, multi-instance topics, dropouts, appended data,
 // and a small log truncated and corrupted at every byte offset (an error with the offset, never
-// a crash or a hang).
+// a crash or a hang); and the PX4 topic mapping of the setpoint inputs (gust/io/px4_ulog.hpp).
 #include <catch2/catch.hpp>
 
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "gust/io/px4_ulog.hpp"
 #include "gust/io/ulog_reader.hpp"
 #include "helpers/ulog_writer.hpp"
 
@@ -239,4 +240,61 @@ TEST_CASE("ulog reader: bad files are refused with a reason", "[io][ulog]") {
   CHECK(b.error.message.find("without ':'") != std::string::npos);
 
   CHECK(gust::io::read_ulog("/nonexistent/x.ulg").error.status == UlogStatus::kReadError);
+}
+
+// gust/io/px4_ulog.hpp's mapping of the setpoint inputs: thrust and torque setpoints scaled by
+// the vehicle's maxima and turned from FRD to FLU (--input wrench), the normalised thrust with
+// the hover-thrust estimate or, without it, MPC_THR_HOVER (--input normalized); NED → ENU for p, v.
+TEST_CASE("px4 topics: setpoint inputs and frames", "[io][ulog][px4]") {
+  UlogWriter w;
+  w.param_float("MPC_THR_HOVER", 0.4f);
+  w.format("vehicle_local_position:uint64_t timestamp;float x;float y;float z;float vx;float vy;float vz;");
+  w.format("vehicle_attitude:uint64_t timestamp;float[4] q;");
+  w.format("vehicle_angular_velocity:uint64_t timestamp;float[3] xyz;");
+  w.format("vehicle_thrust_setpoint:uint64_t timestamp;float[3] xyz;");
+  w.format("vehicle_torque_setpoint:uint64_t timestamp;float[3] xyz;");
+  w.format("hover_thrust_estimate:uint64_t timestamp;float hover_thrust;");
+  const char* topics[] = {"vehicle_local_position", "vehicle_attitude", "vehicle_angular_velocity",
+                          "vehicle_thrust_setpoint", "vehicle_torque_setpoint", "hover_thrust_estimate"};
+  for (std::uint16_t i = 0; i < 6; ++i) w.add_logged(0, i, topics[i]);
+  w.data(4, UlogRecord().u64(500).f32(0.1f).f32(0.2f).f32(-0.3f));  // torque before the thrust
+  w.data(3, UlogRecord().u64(1000).f32(0).f32(0).f32(-0.5f));
+  w.data(5, UlogRecord().u64(1000).f32(0.25f));
+  w.data(1, UlogRecord().u64(1000).f32(1).f32(0).f32(0).f32(0));
+  w.data(2, UlogRecord().u64(1000).f32(0.5f).f32(0.25f).f32(-1));
+  w.data(0, UlogRecord().u64(1000).f32(1).f32(2).f32(-3).f32(0.5f).f32(0).f32(0));
+  const UlogFile f = parse(w.bytes, w.bytes.size());
+  REQUIRE(f.ok());
+  gust::io::Px4ReplayOptions o;
+  o.input = gust::io::ReplayInput::kWrench;
+  gust::io::ReplayLog log;
+  std::string error;
+  CHECK_FALSE(gust::io::px4_replay_log(f, o, &log, &error));  // the maxima are needed
+  CHECK(error.find("thrust_max") != std::string::npos);
+  o.thrust_max = 20;
+  o.torque_max = Eigen::Vector3d(1, 2, 3);
+  REQUIRE(gust::io::px4_replay_log(f, o, &log, &error));
+  REQUIRE(log.wrench.size() == 1);
+  const double* u = log.wrench.row(0);
+  CHECK(u[0] == Approx(10.0));                       // −(−0.5) × 20 N
+  CHECK(u[1] == Approx(0.1));                        // FRD → FLU: x kept
+  CHECK(u[2] == Approx(-0.4));                       // y negated, × 2
+  CHECK(u[3] == Approx(0.9));                        // z negated, × 3
+  REQUIRE(log.pos_vel.size() == 1);
+  CHECK(log.pos_vel.row(0)[0] == Approx(2.0));       // NED (1, 2, −3) → ENU (2, 1, 3)
+  CHECK(log.pos_vel.row(0)[1] == Approx(1.0));
+  CHECK(log.pos_vel.row(0)[2] == Approx(3.0));
+  CHECK(log.pos_vel.row(0)[4] == Approx(0.5));
+  CHECK(log.rates.row(0)[1] == Approx(-0.25));
+  CHECK(log.rates.row(0)[2] == Approx(1.0));
+  // Level, nose north in NED/FRD is yaw π/2 in ENU/FLU.
+  const Eigen::Quaterniond q(log.attitude.row(0)[0], log.attitude.row(0)[1], log.attitude.row(0)[2],
+                             log.attitude.row(0)[3]);
+  CHECK((q.toRotationMatrix() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm() < 1e-6);
+
+  o.input = gust::io::ReplayInput::kNormalized;
+  REQUIRE(gust::io::px4_replay_log(f, o, &log, &error));
+  CHECK(log.thrust_normalized.row(0)[0] == Approx(0.5));
+  CHECK(log.hover_thrust.row(0)[0] == Approx(0.25));
+  CHECK(log.hover_thrust.source == "hover_thrust_estimate");
 }
