@@ -1,5 +1,6 @@
 # CTest meta/include_layering: the library's includes run only downstream (docs/design.md, "Map"):
-#   core <- geometry, numerics <- model <- estimation, control <- mpc (control's interface) <- sim
+#   core <- geometry, numerics <- model <- estimation, control <- mpc (control's interface) <- sim,
+#   and io (flight logs) on top of estimation
 # so each area may include only the areas listed for it below, and an area's internals
 # (gust/<area>/detail/) only from that area. Umbrella headers at include/gust/ are exempt.
 # Usage: cmake -DINCLUDE_DIR=<repo>/include -P check_layering.cmake
@@ -12,7 +13,8 @@ set(allowed_estimation core geometry numerics model estimation)
 set(allowed_control core geometry numerics model control)
 set(allowed_mpc core geometry numerics model control mpc)
 set(allowed_sim core geometry numerics model estimation control mpc sim)
-set(areas core geometry numerics model estimation control mpc sim)
+set(allowed_io core geometry numerics model estimation io)
+set(areas core geometry numerics model estimation control mpc sim io)
 
 file(GLOB_RECURSE headers RELATIVE "${INCLUDE_DIR}/gust" "${INCLUDE_DIR}/gust/*/*.hpp")
 set(errors 0)
