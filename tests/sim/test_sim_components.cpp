@@ -146,17 +146,54 @@ TEST_CASE("ground effect raises thrust by the Cheeseman-Bennett factor", "[sim]"
           Approx(gust::sim::cheeseman_bennett_factor(0.2, R)).epsilon(1e-12));
 }
 
+TEST_CASE("fan jet: potential core, x^-1 centreline decay, Gaussian spreading (Pope 5.1)", "[sim]") {
+  gust::sim::FanJet::Params jp;
+  jp.outlet_diameter = 0.4;
+  jp.reference_distance = 0.0;  // the speed is the exit speed
+  jp.speed = 10.0;
+  const gust::sim::FanJet jet(jp);
+  const Eigen::Vector3d e = jp.direction_W.normalized();
+  const auto on_axis = [&](double x) { return jp.exit_W + x * e; };
+  const double xc = jp.decay_constant * jp.outlet_diameter;
+  CHECK(jet.exit_speed() == Approx(10.0));
+  CHECK(jet.core_length() == Approx(xc));
+  // Potential core: the axis keeps the exit speed; the outlet is a top hat of radius d/2.
+  CHECK(jet.profile(on_axis(0.5 * xc)) == Approx(1.0));
+  CHECK(jet.profile(on_axis(0.0) + Eigen::Vector3d(0, 0, 0.19)) == Approx(1.0));
+  CHECK(jet.profile(on_axis(0.0) + Eigen::Vector3d(0, 0, 0.21)) == 0.0);
+  // Beyond the core: U_c = U_J B d / x, so U_c x is constant, and continuous at x_c.
+  CHECK(jet.profile(on_axis(xc)) == Approx(1.0));
+  CHECK(jet.profile(on_axis(4.0)) * 4.0 == Approx(jet.profile(on_axis(8.0)) * 8.0));
+  CHECK(jet.profile(on_axis(4.0)) == Approx(jp.decay_constant * 0.4 / 4.0));
+  // Half-width S x: the speed there is half the centreline speed; the profile is Gaussian.
+  const double r = jet.half_width(4.0);
+  CHECK(r == Approx(jp.spreading_rate * 4.0));
+  CHECK(jet.profile(on_axis(4.0) + Eigen::Vector3d(0, r, 0)) == Approx(0.5 * jet.profile(on_axis(4.0))));
+  CHECK(jet.profile(on_axis(4.0) + Eigen::Vector3d(0, 0, 2 * r)) ==
+        Approx(std::pow(0.5, 4.0) * jet.profile(on_axis(4.0))));
+  // Continuous half-width at the core's end; nothing upstream of the outlet.
+  CHECK(jet.half_width(xc - 1e-9) == Approx(jet.half_width(xc + 1e-9)).epsilon(1e-6));
+  CHECK(jet.profile(jp.exit_W - e) == 0.0);
+  // The axis intensity rises from the exit value to the self-similar one.
+  CHECK(jet.section(0.5 * xc).intensity == Approx(jp.exit_turbulence_intensity));
+  CHECK(jet.section(100.0).intensity == Approx(jp.far_turbulence_intensity).epsilon(1e-3));
+  // A reference point downstream: the speed given is the centreline speed there.
+  jp.reference_distance = 4.0;
+  const gust::sim::FanJet far(jp);
+  CHECK(far.profile(on_axis(4.0)) == Approx(1.0));
+  CHECK(far.exit_speed() == Approx(10.0 * 4.0 / (jp.decay_constant * 0.4)));
+}
+
 TEST_CASE("fan jet and aerodynamic drag give the documented force", "[sim]") {
   gust::sim::FanJet::Params jp;
+  jp.outlet_diameter = 2.0;  // a wide core: uniform 10 m/s over the vehicle
+  jp.reference_distance = 0.0;
   jp.speed = 10.0;
-  jp.turbulence_intensity = 0.0;  // the mean force first
+  jp.exit_turbulence_intensity = 0.0;  // the mean force first
   gust::sim::FanJet jet(jp);
   jet.reset(1);
-  const Eigen::Vector3d centre = jp.exit_W + 1.5 * jp.direction_W;
-  REQUIRE(jet.profile(centre) == Approx(1.0).epsilon(1e-4));
-  REQUIRE(jet.profile(centre + Eigen::Vector3d(0, 0, jp.radius)) == Approx(0.5).epsilon(1e-12));
-  REQUIRE(jet.profile(centre + Eigen::Vector3d(0, 0, jp.radius + 0.4)) < 1e-4);
-  REQUIRE(jet.profile(jp.exit_W - Eigen::Vector3d::UnitX()) == 0.0);
+  const Eigen::Vector3d centre = jp.exit_W + 1.0 * jp.direction_W;
+  REQUIRE(jet.profile(centre) == Approx(1.0));
 
   const gust::sim::AerodynamicDrag drag({}, jet);
   auto ctx = context_at(centre);
@@ -164,35 +201,55 @@ TEST_CASE("fan jet and aerodynamic drag give the documented force", "[sim]") {
   drag.apply(ctx, f, eta);
   const auto& a = drag.params();
   const double expected = 0.5 * a.air_density * 100.0 * a.cd_area_B.x() + a.rotor_drag_B.x() * 10.0;
-  REQUIRE(f.x() == Approx(expected * jet.profile(centre)).epsilon(1e-4));
+  REQUIRE(f.x() == Approx(expected).epsilon(1e-6));
   REQUIRE(f.x() == Approx(2.50).epsilon(0.01));  // the figure docs/simulator.md states
   REQUIRE(std::abs(f.y()) + std::abs(f.z()) < 1e-6);
   REQUIRE(eta.y() > 0.0);  // drag acting above the CoM pitches the nose into the wind
-  // 12 m/s exceeds what 25° of tilt can hold for a 0.7 kg vehicle (m g tan 25° = 3.20 N).
-  jp.speed = 12.0;
-  gust::sim::FanJet jet12(jp);
-  jet12.reset(1);
-  const gust::sim::AerodynamicDrag drag12({}, jet12);
-  f.setZero();
-  eta.setZero();
-  drag12.apply(ctx, f, eta);
-  REQUIRE(f.x() > 0.7 * 9.81 * std::tan(25 * M_PI / 180));
   // Moving with the wind cancels the drag.
-  ctx.state.v_W = Eigen::Vector3d(12.0, 0, 0);
+  ctx.state.v_W = Eigen::Vector3d(10.0, 0, 0);
   f.setZero();
-  drag12.apply(ctx, f, eta);
-  REQUIRE(f.norm() < 1e-4);
+  drag.apply(ctx, f, eta);
+  REQUIRE(f.norm() < 1e-6);
+}
+
+TEST_CASE("aerodynamic drag is evaluated per rotor hub: a jet edge rolls the vehicle", "[sim]") {
+  gust::sim::FanJet::Params jp;
+  jp.outlet_diameter = 0.4;
+  jp.reference_distance = 0.0;
+  jp.speed = 10.0;
+  jp.exit_turbulence_intensity = 0.0;
+  jp.far_turbulence_intensity = 0.0;
+  gust::sim::FanJet jet(jp);
+  jet.reset(1);
+  // The vehicle level at the jet's half-width beside the axis: the rotors at +y see less wind.
+  const Eigen::Vector3d p = jp.exit_W + 4.0 * jp.direction_W + Eigen::Vector3d(0, jet.half_width(4.0), 0);
+  const gust::sim::AerodynamicDrag drag({}, jet);
+  auto ctx = context_at(p);
+  Eigen::Vector3d f = Eigen::Vector3d::Zero(), eta = Eigen::Vector3d::Zero();
+  drag.apply(ctx, f, eta);
+  // More rotor drag along +x on the −y hubs than on the +y ones: η_z = −Σ r_y,i f_x,i > 0.
+  CHECK(f.x() > 0.0);
+  CHECK(eta.z() > 1e-4);
+  // At the axis the hub forces balance: no yaw torque.
+  auto c0 = context_at(p - Eigen::Vector3d(0, jet.half_width(4.0), 0));
+  Eigen::Vector3d f0 = Eigen::Vector3d::Zero(), eta0 = Eigen::Vector3d::Zero();
+  drag.apply(c0, f0, eta0);
+  CHECK(std::abs(eta0.z()) < 1e-9);
+  CHECK(f0.x() > f.x());
 }
 
 TEST_CASE("fan-jet turbulence has the configured intensity and is seeded", "[sim]") {
   gust::sim::FanJet::Params jp;
+  jp.outlet_diameter = 0.4;
+  jp.reference_distance = 0.0;
   jp.speed = 10.0;
-  jp.turbulence_intensity = 0.1;
   gust::sim::FanJet jet(jp), same(jp), other(jp);
   jet.reset(3);
   same.reset(3);
   other.reset(4);
-  const Eigen::Vector3d centre = jp.exit_W + 1.5 * jp.direction_W;
+  const Eigen::Vector3d centre = jp.exit_W + 4.0 * jp.direction_W;
+  const auto sec = jet.section(4.0);
+  const double u_mean = 10.0 * sec.centreline;
   std::vector<double> u;
   bool differs = false;
   for (int i = 0; i < 200000; ++i) {
@@ -204,8 +261,8 @@ TEST_CASE("fan-jet turbulence has the configured intensity and is seeded", "[sim
     differs = differs || jet.wind_W(centre) != other.wind_W(centre);
   }
   REQUIRE(differs);
-  REQUIRE(mean(u) == Approx(10.0).epsilon(0.02));
-  REQUIRE(stddev(u) == Approx(1.0).epsilon(0.1));
+  REQUIRE(mean(u) == Approx(u_mean).epsilon(0.03));
+  REQUIRE(stddev(u) == Approx(sec.intensity * u_mean).epsilon(0.1));
 }
 
 TEST_CASE("state sensor models: perfect, latency, noise levels", "[sim]") {

@@ -35,7 +35,11 @@ struct AttitudeControllerParams {
   Eigen::Vector3d rate_p = Eigen::Vector3d(20.0, 20.0, 10.0);
   Eigen::Vector3d rate_i = Eigen::Vector3d(20.0, 20.0, 5.0);
   Eigen::Vector3d rate_d = Eigen::Vector3d(0.12, 0.12, 0.0);
-  Eigen::Vector3d rate_i_limit = Eigen::Vector3d(5.0, 5.0, 2.0);  ///< |I term| ≤ [rad/s²]
+  /// |I term| ≤ [rad/s²]. Times the inertia this is the steady torque the loop can hold: 15 rad/s²
+  /// × 0.007 kg m² ≈ 0.1 N m about roll and pitch, above the fan jet's aerodynamic pitching
+  /// torque (airframe and rotor drag acting above the CoM; docs/simulator.md) with margin. PX4's
+  /// MC_ROLLRATE_I_LIM (0.3 of full normalised torque) gives a similar share of the actuators.
+  Eigen::Vector3d rate_i_limit = Eigen::Vector3d(15.0, 15.0, 2.0);
   double d_cutoff_hz = 40.0;  ///< low-pass on the rate derivative
 
   Validation validate() const {

@@ -81,11 +81,15 @@ class ReferenceProvider {
   virtual const ReferenceSource<double>& source() const = 0;
 };
 
-/// A position step from p0 to p1 at t_step (scenario (d), used to tune the controllers).
+/// A position step from p0 to p1 at t_step (scenario (d), used to tune the controllers). With
+/// `preview` the references over a horizon (reference_at(τ > 0)) show the step before it
+/// happens, so an MPC starts moving early; without it, every τ sees the present set point, as
+/// a set point that jumps does — the step response a PID and an MPC can be compared on.
 class StepReference final : public ReferenceProvider, public ReferenceSource<double> {
  public:
-  StepReference(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double t_step, double yaw = 0.0)
-      : p0_(p0), p1_(p1), t_step_(t_step), yaw_(yaw) {}
+  StepReference(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double t_step, double yaw = 0.0,
+                bool preview = true)
+      : p0_(p0), p1_(p1), t_step_(t_step), yaw_(yaw), preview_(preview) {}
   void reset() override { t_ = 0.0; }
   Status update(double t, const RigidBodyState<double>&) override {
     t_ = t;
@@ -94,7 +98,7 @@ class StepReference final : public ReferenceProvider, public ReferenceSource<dou
   const ReferenceSource<double>& source() const override { return *this; }
   PositionReference<double> reference_at(double tau) const noexcept override {
     PositionReference<double> r;
-    r.p_W = t_ + tau < t_step_ ? p0_ : p1_;
+    r.p_W = t_ + (preview_ ? tau : 0.0) < t_step_ ? p0_ : p1_;
     const Eigen::Vector3d d = p1_ - p0_;
     r.tangent_W = d.norm() > 0 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::UnitX();
     r.yaw = yaw_;
@@ -104,6 +108,7 @@ class StepReference final : public ReferenceProvider, public ReferenceSource<dou
  private:
   Eigen::Vector3d p0_, p1_;
   double t_step_, yaw_, t_ = 0.0;
+  bool preview_ = true;
 };
 
 /// Path-following guidance (paper §IV-B) through waypoints at a commanded speed, starting at

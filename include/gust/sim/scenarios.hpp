@@ -39,7 +39,13 @@ inline constexpr double kLandingSpeed = 0.4;       ///< descent speed [m/s]
 /// uncompensated vehicle a few millimetres up.
 inline constexpr double kLandingUndershoot = 1.0;  ///< [m]
 inline constexpr double kJetHeight = 1.25;         ///< fan axis height [m]
-inline constexpr double kFanDistance = 1.5;        ///< fan outlet upstream of the landing spot [m]
+/// The fan: outlet diameter and distance of its outlet upstream of the landing spot, calibrated
+/// once so that the uncompensated PID lands with the paper's 17 cm at 10 m/s (docs/simulator.md,
+/// "Fan jet"); every other configuration and speed uses the same fan. The nominal speed (3, 10,
+/// 12 m/s) is the anemometer's reading at the centre of the stream at the outlet; at the landing
+/// spot (10.5 outlet diameters downstream) the centreline has decayed to B d / x of it.
+inline constexpr double kFanOutletDiameter = 0.4;  ///< [m]
+inline constexpr double kFanDistance = 4.2;        ///< [m]
 }  // namespace scenario_geometry
 
 namespace detail {
@@ -109,7 +115,7 @@ inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorPar
     throw std::invalid_argument("gust_landing_scenario: wind_speed must be in [0, 100] m/s");
   Scenario<4> s;
   s.name = "gust_landing_" + std::to_string(static_cast<int>(std::lround(wind_speed)));
-  s.description = "vertical landing at 0.4 m/s from 2.5 m through a fan jet (axis at 1.25 m, radius 0.4 m)";
+  s.description = "vertical landing at 0.4 m/s from 2.5 m through a fan's round jet (axis at 1.25 m)";
   s.sensor = sensor;
   const double z_land = s.sim.ground_height + s.sim.gear_height;
   const Eigen::Vector3d start(0.0, 0.0, g::kLandingStart), end(0.0, 0.0, z_land - g::kLandingUndershoot);
@@ -119,6 +125,9 @@ inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorPar
     FanJet::Params jp;
     jp.exit_W = Eigen::Vector3d(-g::kFanDistance, 0.0, g::kJetHeight);
     jp.direction_W = Eigen::Vector3d::UnitX();
+    jp.outlet_diameter = g::kFanOutletDiameter;
+    jp.reference_distance = 0.0;  // the anemometer at the centre of the stream, at the outlet
+    jp.turbulence_distance = g::kFanDistance;  // the eddies' time scale where the vehicle crosses
     jp.speed = wind_speed;
     sim.add_disturbance(std::make_unique<AerodynamicDrag>(AerodynamicDrag::Params{}, FanJet(jp)));
     sim.add_disturbance(std::make_unique<GroundEffect>(std::initializer_list<Surface>{Surface::floor(0.0)}));
@@ -130,7 +139,8 @@ inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorPar
   return s;
 }
 
-/// (d) A 1 m position step along `axis` ('x' or 'z') at t = 1 s from hover at 1.5 m.
+/// (d) A 1 m position step along `axis` ('x' or 'z') at t = 1 s from hover at 1.5 m; the set
+/// point jumps (no preview over an MPC's horizon, StepReference), so PID and MPC see the same step.
 inline Scenario<4> position_step_scenario(char axis = 'x', double size = 1.0,
                                           const StateSensorParams& sensor = StateSensorParams::mocap()) {
   if (axis != 'x' && axis != 'z') throw std::invalid_argument("position_step_scenario: axis must be 'x' or 'z'");
@@ -139,7 +149,7 @@ inline Scenario<4> position_step_scenario(char axis = 'x', double size = 1.0,
   s.description = "1 m position step at t = 1 s";
   const Eigen::Vector3d p0(0, 0, scenario_geometry::kHoverHeight);
   const Eigen::Vector3d p1 = p0 + size * (axis == 'x' ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ());
-  s.reference = [p0, p1] { return std::make_unique<StepReference>(p0, p1, 1.0); };
+  s.reference = [p0, p1] { return std::make_unique<StepReference>(p0, p1, 1.0, 0.0, /*preview=*/false); };
   return s;
 }
 
