@@ -37,16 +37,16 @@ TEST_CASE("mpc closed loop: 1 m step along x is overdamped", "[mpc][closed_loop]
   gust::mpc::MpcController<double> mpc(preset(false, false));
   const auto scenario = gust::sim::position_step_scenario('x', 1.0);
   const auto r = gust::sim::run_scenario<4>(scenario, mpc, nullptr);
-  // Measured from t = 0: the MPC sees the step (at t = 1 s) over its horizon and starts
-  // moving before it, so figures relative to the position at t = 1 s would be meaningless.
-  const auto f = gust::sim::step_figures(r.trace, 0, 0.0, 1.0);
-  std::printf("MPC step x: t90 %.2f s after t = 0, overshoot %.2f %%, final x %.3f m, controller "
+  // The set point jumps at t = 1 s (no preview: the step the PID sees too).
+  const auto f = gust::sim::step_figures(r.trace, 0, 1.0, 1.0);
+  std::printf("MPC step x: rise %.3f s, t90 %.2f s, overshoot %.2f %%, final x %.3f m, controller "
               "non-ok calls %d\n",
-              f.t90, 100 * f.overshoot, r.trace.back().truth.p_W(0), r.controller_errors);
+              f.rise_time, f.t90, 100 * f.overshoot, r.trace.back().truth.p_W(0), r.controller_errors);
   CHECK(trace_finite(r.trace));
   CHECK(r.controller_errors == 0);
-  CHECK(f.overshoot <= 0.02);
-  CHECK(std::isfinite(f.t90));
+  CHECK(f.overshoot <= 0.015);  // the tuning criterion of docs/control.md, "Tunings"
+  // The rise the tuning reaches (0.515 s); a regression of more than 10 % fails.
+  CHECK(f.rise_time < 0.57);
   // It does arrive: within 2 % of the target by the end.
   CHECK(std::abs(r.trace.back().truth.p_W(0) - r.trace.back().reference.p_W(0)) < 0.02);
 }

@@ -99,3 +99,22 @@ TEST_CASE("mpc controller: an invalid configuration runs nothing and says why",
   cfg.ocp.dare_max_iter = 2;
   gust_test::check_invalid_controller<Controller>(cfg, "mpc_controller.mpc.dare_max_iter");
 }
+
+TEST_CASE("mpc controller: the setpoint flies the plan's thrust axis at the reference heading", "[mpc][controller]") {
+  // The model holds the measured yaw (0 here); a yaw reference of 0.8 rad must turn the heading
+  // without rotating the thrust axis the plan was made for (issue 12: the angles used to be
+  // sent with the reference yaw, which rotated the thrust direction by 0.8 rad about z).
+  gust_test::LineReference<double> ref;
+  ref.p0 = Eigen::Vector3d(0.5, 0.2, 0.0);  // an offset: the plan tilts
+  ModelLoop loop;
+  MpcController<double> level_heading, turned;
+  gust::AttitudeThrustSetpoint<double> sp0, sp1;
+  REQUIRE(level_heading.compute(loop.input(&ref), &sp0) == Status::kOk);
+  ref.yaw = 0.8;
+  REQUIRE(turned.compute(loop.input(&ref), &sp1) == Status::kOk);
+  const Eigen::Vector3d z0 = sp0.q_W_B * Eigen::Vector3d::UnitZ(), z1 = sp1.q_W_B * Eigen::Vector3d::UnitZ();
+  CHECK(z0.head<2>().norm() > 0.05);  // tilted at all
+  CHECK((z1 - z0).norm() < 1e-9);
+  CHECK(sp1.thrust == Approx(sp0.thrust));
+  CHECK(gust::euler_from_quaternion(sp1.q_W_B)(2) == Approx(0.8));
+}

@@ -47,8 +47,8 @@ TEST_CASE("PID 1 m steps in the simulator are overdamped (the baseline tuning)",
     CHECK(r.controller_errors == 0);
     CHECK(f.overshoot <= 0.02);
     CHECK(f.dip <= 0.02);
-    // The rise times the tuning reaches (docs/control.md): x 0.60 s, z 0.48 s; a regression of
-    // more than 10 % fails.
+    // The rise times the tuning reaches (docs/control.md, "Tunings"): x 0.60 s, z 0.48 s; a
+    // regression of more than 10 % fails.
     CHECK(f.rise_time < (axis == 'x' ? 0.66 : 0.53));
     const auto [tilt, thrust] = max_tilt_thrust(r);
     CHECK(tilt <= c.setpoint.max_tilt + 1e-9);

@@ -26,8 +26,36 @@
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/model/hummingbird.hpp"
 
 namespace gust {
+
+/// The actuator limits every position controller of gust flies with: the PID through
+/// AccelerationToAttitude, the MPC through MpcConfig::with_limits (which turns them into its
+/// input box), so that a comparison of the two is one under the same limits (paper §V-E). The
+/// defaults are those of the paper's 700 g vehicle.
+template <typename Scalar = double>
+struct ActuatorLimits {
+  Scalar mass = Scalar(kHummingbirdMass);              ///< vehicle mass [kg]
+  /// Max angle of z_B from vertical [rad]. The MPC bounds roll and pitch each by it (a box whose
+  /// axes are the cone's: along x or y, as in the gust landings, both allow the same tilt).
+  Scalar max_tilt = Scalar(35.0 * EIGEN_PI / 180.0);
+  Scalar min_thrust = Scalar(0.7);                     ///< [N], keeps the rotors spinning
+  Scalar max_thrust = Scalar(14.0);                    ///< [N], ≈ 2 × hover for the 700 g vehicle
+
+  Validation validate() const {
+    Validation v("setpoint");
+    v.in_range("mass", static_cast<double>(mass), 1e-3, 1e4);  // [kg]
+    // 85°: tan() stays moderate and the heading construction well conditioned.
+    v.in_range("max_tilt", static_cast<double>(max_tilt), 1e-3, 85.0 * EIGEN_PI / 180.0);
+    v.non_negative("min_thrust", static_cast<double>(min_thrust));
+    v.in_range("max_thrust", static_cast<double>(max_thrust), 0.0, 1e6);  // [N]
+    const double hover = static_cast<double>(mass) * kGravity;
+    v.require(static_cast<double>(min_thrust) < hover, "min_thrust", "must be < mass * g (hover)");
+    v.require(static_cast<double>(max_thrust) > hover, "max_thrust", "must be > mass * g (hover)");
+    return v;
+  }
+};
 
 /// The attitude whose body z-axis is the unit vector `z_B_W` and whose ZYX yaw is `yaw`.
 /// x_B = normalize(y_C × z_B) with y_C = [−sin ψ, cos ψ, 0]; then x_B ⊥ y_C, so its horizontal
@@ -75,25 +103,7 @@ Vec3<Scalar> acceleration_from_setpoint(const AttitudeThrustSetpoint<Scalar>& sp
 template <typename Scalar = double>
 class AccelerationToAttitude {
  public:
-  struct Config {
-    Scalar mass = Scalar(0.7);                           ///< vehicle mass [kg] (paper: 700 g)
-    Scalar max_tilt = Scalar(35.0 * EIGEN_PI / 180.0);   ///< max angle of z_B from vertical [rad]
-    Scalar min_thrust = Scalar(0.7);                     ///< [N], keeps the rotors spinning
-    Scalar max_thrust = Scalar(14.0);                    ///< [N], ≈ 2 × hover for the 700 g vehicle
-
-    Validation validate() const {
-      Validation v("setpoint");
-      v.in_range("mass", static_cast<double>(mass), 1e-3, 1e4);  // [kg]
-      // 85°: tan() stays moderate and the heading construction well conditioned.
-      v.in_range("max_tilt", static_cast<double>(max_tilt), 1e-3, 85.0 * EIGEN_PI / 180.0);
-      v.non_negative("min_thrust", static_cast<double>(min_thrust));
-      v.in_range("max_thrust", static_cast<double>(max_thrust), 0.0, 1e6);  // [N]
-      const double hover = static_cast<double>(mass) * kGravity;
-      v.require(static_cast<double>(min_thrust) < hover, "min_thrust", "must be < mass * g (hover)");
-      v.require(static_cast<double>(max_thrust) > hover, "max_thrust", "must be > mass * g (hover)");
-      return v;
-    }
-  };
+  using Config = ActuatorLimits<Scalar>;
 
   AccelerationToAttitude() : AccelerationToAttitude(Config{}) {}
   /// Never throws: with an invalid config, configured() is false and compute() returns

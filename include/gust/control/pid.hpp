@@ -41,12 +41,9 @@ class PidPositionController final : public PositionController<Scalar> {
  public:
   using SetpointConfig = typename AccelerationToAttitude<Scalar>::Config;
 
-  /// Default tuning for the paper's 700 g quadrotor, from the simulator's step responses behind
-  /// the PX4-style attitude loop (gust::sim, attitude P = 6.5/s): a critically damped PD pair at
-  /// 3 rad/s horizontally (k_p = 9, k_d = 6), a stiffer vertical pair (k_p = 14, k_d = 6.5), an
-  /// integrator k_i = 2 whose integrand is clamped to 0.1 m (0.2 m vertically), and a
-  /// 1.5 m/s approach-speed cap on the P term. 1 m steps: x rises (10–90 %) in 1.14 s with 0.7 %
-  /// overshoot, z in 0.73 s with 0.3 % (docs/control.md gives the command that measures this).
+  /// Default tuning for the paper's 700 g quadrotor: the 1 m step criterion of docs/control.md,
+  /// "Tunings" (overdamped — overshoot ≤ 1.5 % — with the shortest 10–90 % rise time, on the
+  /// simulator's position_step_x/z behind its PX4-style attitude loop), where the figures are.
   struct Config {
     Vec3<Scalar> kp = Vec3<Scalar>(Scalar(8.0), Scalar(8.0), Scalar(24.0));    ///< [1/s²]
     Vec3<Scalar> kd = Vec3<Scalar>(Scalar(5.0), Scalar(5.0), Scalar(8.0));     ///< [1/s]

@@ -21,6 +21,7 @@
 
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
+#include "gust/model/hummingbird.hpp"
 #include "gust/model/mass_properties.hpp"
 #include "gust/model/rotor_map.hpp"
 #include "gust/numerics/small_linalg.hpp"
@@ -237,7 +238,7 @@ template <typename Scalar = double>
 VehicleParams<Scalar, 4> hummingbird_700g() {
   const Mat3<Scalar> inertia =
       Vec3<Scalar>(Scalar(0.007), Scalar(0.007), Scalar(0.012)).asDiagonal();
-  VehicleParams<Scalar, 4> p = quad_plus<Scalar>(Scalar(0.70), Scalar(0.17), inertia,
+  VehicleParams<Scalar, 4> p = quad_plus<Scalar>(Scalar(kHummingbirdMass), Scalar(0.17), inertia,
                                                  hummingbird_rotor_map<Scalar>(), Scalar(11.1));
   p.rotor_position_B.row(2).setConstant(Scalar(0.01));
   return p;

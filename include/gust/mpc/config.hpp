@@ -1,13 +1,18 @@
 // Configuration of the MPC's optimal control problem (paper §IV-D, eq. (6)): horizon, model,
 // weights, input bounds and the optional soft cross-track constraint, with the reference
-// preset every comparison in gust uses (`MpcConfig::hummingbird()`: the values ETH's
-// mav_control_rw ships for the AscTec Hummingbird frame of the paper's vehicle).
+// preset every comparison in gust uses (`MpcConfig::hummingbird()`: the weights ETH's
+// mav_control_rw ships for the AscTec Hummingbird frame of the paper's vehicle, the attitude
+// model identified on gust's simulated attitude loop, and the actuator limits of
+// control/acceleration_to_attitude.hpp's ActuatorLimits — the PID's, so both fly under the same
+// limits). The input box is the model's (mass-normalised thrust [m/s²], roll and pitch
+// references [rad]); set it from the limits in N with with_limits(), never by hand.
 #pragma once
 
 #include <cmath>
 #include <type_traits>
 
 #include "gust/core/types.hpp"
+#include "gust/control/acceleration_to_attitude.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/mpc/model.hpp"
 
@@ -44,19 +49,24 @@ template <typename Scalar = double>
 struct MpcConfig {
   int N = 20;               ///< shooting intervals
   Scalar Ts = Scalar(0.1);  ///< interval length [s]
-  Scalar mass = Scalar(0.7);  ///< vehicle mass [kg] (the setpoint's thrust is m T; paper: 700 g)
+  /// Vehicle mass [kg] (the setpoint's thrust is m T); from ActuatorLimits, see with_limits().
+  Scalar mass = ActuatorLimits<Scalar>{}.mass;
   ModelParams<Scalar> model{};
 
-  Vec3<Scalar> q_pos = Vec3<Scalar>(Scalar(80), Scalar(80), Scalar(120));
-  Vec3<Scalar> q_vel = Vec3<Scalar>(Scalar(80), Scalar(80), Scalar(100));
+  // Weights: horizontally tuned to the 1 m step criterion of docs/control.md, "Tunings" (the
+  // PID's: overdamped, shortest rise time); vertically and on the attitude mav_control_rw's.
+  Vec3<Scalar> q_pos = Vec3<Scalar>(Scalar(600), Scalar(600), Scalar(120));
+  Vec3<Scalar> q_vel = Vec3<Scalar>(Scalar(40), Scalar(40), Scalar(100));
   Vec<Scalar, 2> q_att = Vec<Scalar, 2>(Scalar(10), Scalar(10));  ///< on (φ, θ); ψ is not weighted
-  /// On u = (T, φ_ref, θ_ref) (the issue lists r = (50, 50, 1) on (φ_ref, θ_ref, T)).
-  Vec3<Scalar> r_u = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(50));
+  /// On u = (T, φ_ref, θ_ref).
+  Vec3<Scalar> r_u = Vec3<Scalar>(Scalar(1), Scalar(10), Scalar(10));
 
-  Scalar thrust_min = Scalar(5);   ///< mass-normalised [m/s²]
-  Scalar thrust_max = Scalar(20);  ///< mass-normalised [m/s²]
-  Scalar roll_max = Scalar(0.43633231299858238);  ///< |φ_ref| bound [rad] (25°)
-  Scalar pitch_max = Scalar(0.43633231299858238);  ///< |θ_ref| bound [rad] (25°)
+  // The input box, derived from ActuatorLimits (with_limits()): T_min/m, T_max/m [m/s²] and
+  // |φ_ref|, |θ_ref| ≤ max_tilt [rad].
+  Scalar thrust_min = ActuatorLimits<Scalar>{}.min_thrust / ActuatorLimits<Scalar>{}.mass;
+  Scalar thrust_max = ActuatorLimits<Scalar>{}.max_thrust / ActuatorLimits<Scalar>{}.mass;
+  Scalar roll_max = ActuatorLimits<Scalar>{}.max_tilt;
+  Scalar pitch_max = ActuatorLimits<Scalar>{}.max_tilt;
 
   SoftConstraintConfig<Scalar> soft{};
 
@@ -64,8 +74,29 @@ struct MpcConfig {
   int dare_max_iter = 100000;
   Scalar dare_tol = std::is_same_v<Scalar, float> ? Scalar(1e-6) : Scalar(1e-12);
 
-  /// The reference configuration of issue 6 (AscTec Hummingbird values of mav_control_rw).
+  /// The reference configuration (issue 6's weights, issue 12's model and limits).
   static MpcConfig hummingbird() { return MpcConfig{}; }
+
+  /// This configuration with its mass and input box set from `limits` (thrust in N → the
+  /// model's mass-normalised thrust; the tilt bound on roll and pitch each).
+  MpcConfig with_limits(const ActuatorLimits<Scalar>& limits) const {
+    MpcConfig c = *this;
+    c.mass = limits.mass;
+    c.thrust_min = limits.min_thrust / limits.mass;
+    c.thrust_max = limits.max_thrust / limits.mass;
+    c.roll_max = limits.max_tilt;
+    c.pitch_max = limits.max_tilt;
+    return c;
+  }
+  /// The limits in the PID's units (the inverse of with_limits when roll_max == pitch_max).
+  ActuatorLimits<Scalar> limits() const {
+    ActuatorLimits<Scalar> l;
+    l.mass = mass;
+    l.min_thrust = thrust_min * mass;
+    l.max_thrust = thrust_max * mass;
+    l.max_tilt = roll_max < pitch_max ? roll_max : pitch_max;
+    return l;
+  }
 
   Validation validate() const noexcept {
     Validation v("mpc");

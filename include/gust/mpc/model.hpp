@@ -50,14 +50,19 @@ inline constexpr int kDim = 3;
 inline constexpr int kNx = state_idx::kDim;
 inline constexpr int kNu = input_idx::kDim;
 
-/// Parameters of the prediction model (identified attitude response and linear drag).
+/// Parameters of the prediction model (identified attitude response and linear drag). The
+/// attitude defaults are identified on gust's simulated attitude loop (sim/attitude_controller.hpp
+/// with its defaults) by the step test of sim/attitude_identification.hpp (docs/mpc.md,
+/// "Attitude model"); tests/sim/test_attitude_identification.cpp checks that they still match.
+/// A real vehicle's loop must be identified the same way (mav_control_rw's AscTec values were
+/// τ = 0.20/0.23 s, k = 0.85/0.86).
 template <typename Scalar = double>
 struct ModelParams {
-  Scalar tau_roll = Scalar(0.20);   ///< τ_φ [s]
-  Scalar k_roll = Scalar(0.85);     ///< k_φ (steady-state gain of φ_ref → φ)
-  Scalar tau_pitch = Scalar(0.23);  ///< τ_θ [s]
-  Scalar k_pitch = Scalar(0.86);    ///< k_θ
-  Scalar drag = Scalar(0.01);       ///< k_drag [1/s], linear drag per unit mass
+  Scalar tau_roll = Scalar(0.152);   ///< τ_φ [s]
+  Scalar k_roll = Scalar(1.0);       ///< k_φ (steady-state gain of φ_ref → φ)
+  Scalar tau_pitch = Scalar(0.152);  ///< τ_θ [s]
+  Scalar k_pitch = Scalar(1.0);      ///< k_θ
+  Scalar drag = Scalar(0.01);        ///< k_drag [1/s], linear drag per unit mass
 
   Validation validate() const noexcept {
     Validation v("model");

@@ -2,8 +2,11 @@
 // it samples the guidance references over the horizon (τ = k Ts), takes the disturbance force
 // estimate as a constant external acceleration (only when the estimate is valid and the
 // feed-forward is on), runs the SQP (real-time iteration or full SQP) and returns the attitude–
-// thrust setpoint: thrust m T [N] and q_W_B from (φ_ref, θ_ref) and the guidance's yaw
-// reference (the model holds the measured yaw; the yaw reference is passed through).
+// thrust setpoint: thrust m T [N] and the attitude whose thrust axis is the one the plan flies,
+// R(φ_ref, θ_ref, ψ̂) e_z with the measured yaw ψ̂ the model holds, and whose heading is the
+// guidance's yaw reference (attitude_from_thrust_direction: the thrust direction has priority,
+// so a yaw reference that differs from the measured yaw turns the vehicle without tilting the
+// thrust away from the plan).
 // One solver type per controller type: MpcController<Scalar> is the plain MPC and
 // SoftMpcController<Scalar> (NG = 2) the one with the soft cross-track constraint, so a user's
 // file instantiates only the variant it flies. No clock inside: the solve time is measured
@@ -13,11 +16,13 @@
 
 #include <cmath>
 
+#include "gust/control/acceleration_to_attitude.hpp"
 #include "gust/control/controller.hpp"
 #include "gust/core/status.hpp"
 #include "gust/core/types.hpp"
 #include "gust/core/validate.hpp"
 #include "gust/geometry/euler.hpp"
+#include "gust/geometry/so3.hpp"
 #include "gust/mpc/config.hpp"
 #include "gust/mpc/ocp.hpp"
 #include "gust/mpc/options.hpp"
@@ -70,7 +75,11 @@ class MpcController final : public PositionController<Scalar> {
   /// Never throws. When validate(cfg) fails, configured() is false, validation() says why and
   /// every compute() returns kInvalidConfig with a level-hover setpoint.
   explicit MpcController(const Config& cfg = default_config()) noexcept
-      : cfg_(cfg), own_ok_(cfg.validate().ok()), solver_(cfg.ocp, cfg.sqp), data_(solver_.horizon()) {}
+      : cfg_(cfg),
+        own_ok_(cfg.validate().ok()),
+        solver_(cfg.ocp, cfg.sqp),
+        data_(solver_.horizon()),
+        a2att_(own_ok_ ? cfg.ocp.limits() : ActuatorLimits<Scalar>{}) {}
 
   /// The default configuration of this variant (`ocp.soft.enabled` set for NG = 2).
   static Config default_config() noexcept {
@@ -139,28 +148,16 @@ class MpcController final : public PositionController<Scalar> {
   const Solver& solver() const noexcept { return solver_; }
 
  private:
-  static Scalar wrap_pi(Scalar a) noexcept {
-    const Scalar two_pi = Scalar(2 * 3.14159265358979323846);
-    a = std::fmod(a + Scalar(3.14159265358979323846), two_pi);
-    if (a < Scalar(0)) a += two_pi;
-    return a - Scalar(3.14159265358979323846);
-  }
-
   static Scalar measured_yaw(const ControllerInput<Scalar>& in) noexcept {
     const Quat<Scalar>& q = in.state.q_W_B;
     if (!q.coeffs().allFinite() || !(q.coeffs().norm() > Scalar(0.5))) return Scalar(0);
     return euler_from_quaternion(q)(2);
   }
 
-  // Level hover at `yaw`: m g within the thrust limits; from an invalid configuration the
-  // default vehicle's mass, so that the setpoint is finite whatever the configuration holds.
-  void hover(Scalar yaw, AttitudeThrustSetpoint<Scalar>* out) const noexcept {
-    const auto& ocp = cfg_.ocp;
-    out->thrust = configured() ? ocp.mass * clamp(Scalar(kGravity), ocp.thrust_min, ocp.thrust_max)
-                               : MpcConfig<Scalar>{}.mass * Scalar(kGravity);
-    out->q_W_B = quaternion_from_euler(Vec3<Scalar>(Scalar(0), Scalar(0), std::isfinite(yaw) ? yaw : Scalar(0)));
-    out->yaw_rate = Scalar(0);
-  }
+  // Level hover at `yaw` (AccelerationToAttitude::hover_setpoint: m g, level, 0 for a
+  // non-finite yaw); from an invalid configuration the default vehicle's, so that the setpoint
+  // is finite whatever the configuration holds.
+  void hover(Scalar yaw, AttitudeThrustSetpoint<Scalar>* out) const noexcept { *out = a2att_.hover_setpoint(yaw); }
 
   // Moves p_ref towards p to within max_position_error (Config::max_position_error).
   void limit_distance(const Vec3<Scalar>& p, Vec3<Scalar>* p_ref) const noexcept {
@@ -209,7 +206,7 @@ class MpcController final : public PositionController<Scalar> {
     if (solver.initialized()) {
       if (dt > Scalar(0)) solver.shift(dt / ocp.Ts, data.a_ext);
       const Scalar psi_prev = solver.solution().x[0](state_idx::kYaw);
-      x0(state_idx::kYaw) = psi_prev + wrap_pi(x0(state_idx::kYaw) - psi_prev);
+      x0(state_idx::kYaw) = psi_prev + wrap_pi(Scalar(x0(state_idx::kYaw) - psi_prev));
     }
     last_t_ = in.t;
     has_t_ = std::isfinite(in.t);
@@ -226,7 +223,10 @@ class MpcController final : public PositionController<Scalar> {
     stats_.kkt_residual = static_cast<double>(st.kkt());
     const VecU& u = solver.first_input();
     out->thrust = ocp.mass * u(input_idx::kThrust);
-    out->q_W_B = quaternion_from_euler(Vec3<Scalar>(u(input_idx::kRollRef), u(input_idx::kPitchRef), ref0.yaw));
+    // The plan's thrust axis (at the model's yaw ψ̂), flown at the reference heading.
+    const Vec3<Scalar> z_B = quaternion_from_euler(Vec3<Scalar>(u(input_idx::kRollRef), u(input_idx::kPitchRef), psi)) *
+                             Vec3<Scalar>::UnitZ();
+    out->q_W_B = attitude_from_thrust_direction<Scalar>(z_B, ref0.yaw);
     out->yaw_rate = ref0.yaw_rate;
     if (!std::isfinite(out->thrust) || !out->q_W_B.coeffs().allFinite() || !std::isfinite(out->yaw_rate)) {
       hover(ref0.yaw, out);
@@ -239,6 +239,7 @@ class MpcController final : public PositionController<Scalar> {
   bool own_ok_;  // the controller's own fields (the solver checks the OCP and the options)
   Solver solver_;
   OcpData<Scalar, NG> data_;
+  AccelerationToAttitude<Scalar> a2att_;  // its hover setpoint (the controllers share one)
   ControllerStats stats_{};
   Status status_ = Status::kOk;
   Clock clock_ = nullptr;
