@@ -129,9 +129,11 @@ if(CLI11_FOUND)
 
   # Runs one of the paper's scenarios in the simulator and writes the CSV log.
   add_executable(gust_sim gust_sim.cpp)
-  # The main demo: landings through 3/10/12 m/s gusts, each controller with and without compensation.
+  # The main demo: the paper's Table I (landings through the fan jet, six configurations, seeds),
+  # plotted by plot_landing.py (matplotlib) from the CSV logs.
   add_executable(gust_demo gust_demo.cpp)
-  target_compile_definitions(gust_demo PRIVATE GUST_DEMO_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gust_demo_out")
+  target_compile_definitions(gust_demo PRIVATE GUST_DEMO_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gust_demo_out"
+                                               GUST_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_landing.py")
   # The paper's weight-drop experiment: EKF/UKF force and torque estimates vs truth (CSV + SVG).
   add_executable(gust_weight_drop gust_weight_drop.cpp)
   foreach(tool gust_sim gust_demo gust_weight_drop)

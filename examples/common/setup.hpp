@@ -6,6 +6,7 @@
 // the simulator or the scenarios.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -55,24 +56,31 @@ gust::sim::Scenario<4> weight_drop_scenario(const gust::sim::StateSensorParams& 
 gust::sim::RunResult<4> run(const gust::sim::Scenario<4>& scenario, gust::PositionController<double>& controller,
                             gust::sim::EstimatorAdapter<4>* estimator, const gust::sim::RunOptions& opt);
 
-/// The controller/estimator combinations gust_demo compares (the rows of the paper's Table I
-/// that this build can fly); the first row is the baseline.
+/// The configurations gust_demo flies: the six rows of the paper's Table I (`row` 0–5, in the
+/// paper's order: PID, MPC, MPC + slack, then each with compensation by gust's EKF; row 0 is the
+/// baseline) and, with `extra`, the same controllers fed by the oracle (the true disturbance,
+/// the upper bound of compensation) and the PID fed by the UKF (`row` ≥ 6: not in the paper).
 struct DemoVariant {
-  std::string label, controller, estimator;
+  std::string label, file, controller, estimator;
   bool feedforward;
+  std::size_t row;
 };
-inline std::vector<DemoVariant> demo_variants() {
-  return {
-      {"PID (baseline)", "pid", "none", false},
-      {"PID + comp (oracle)", "pid", "oracle", true},
-      {"PID + comp (EKF)", "pid", "ekf", true},
-      {"PID + comp (UKF)", "pid", "ukf", true},
-      {"MPC", "mpc", "none", false},
-      {"MPC + comp (oracle)", "mpc", "oracle", true},
-      {"MPC + comp (EKF)", "mpc", "ekf", true},
-      {"MPC + slack", "mpc_slack", "none", false},
-      {"MPC + slack + comp (EKF)", "mpc_slack", "ekf", true},
+inline std::vector<DemoVariant> table1_variants(bool extra = false) {
+  std::vector<DemoVariant> v = {
+      {"PID", "pid", "pid", "none", false, 0},
+      {"MPC", "mpc", "mpc", "none", false, 1},
+      {"MPC + slack", "mpc_slack", "mpc_slack", "none", false, 2},
+      {"PID + comp", "pid_ekf", "pid", "ekf", true, 3},
+      {"MPC + comp", "mpc_ekf", "mpc", "ekf", true, 4},
+      {"MPC + slack + comp", "mpc_slack_ekf", "mpc_slack", "ekf", true, 5},
   };
+  if (extra) {
+    v.push_back({"PID + comp (UKF)", "pid_ukf", "pid", "ukf", true, 6});
+    v.push_back({"PID + comp (oracle)", "pid_oracle", "pid", "oracle", true, 7});
+    v.push_back({"MPC + comp (oracle)", "mpc_oracle", "mpc", "oracle", true, 8});
+    v.push_back({"MPC + slack + comp (oracle)", "mpc_slack_oracle", "mpc_slack", "oracle", true, 9});
+  }
+  return v;
 }
 
 }  // namespace gust_examples
