@@ -102,7 +102,7 @@ TEST_CASE("mpc model: the attitude rows are the RK4 of a first-order lag", "[mpc
   const VecU u(9.81, 0.3, 0.0);
   const VecX xn = model.step(x, u, Eigen::Vector3d::Zero());
   // y' = (k r − y)/τ: one RK4 step of the scalar ODE, written out.
-  const double tau = 0.2, k = 0.85, h = 0.1;
+  const double tau = model.params().tau_roll, k = model.params().k_roll, h = model.Ts();
   auto f = [&](double y) { return (k * 0.3 - y) / tau; };
   const double k1 = f(0.2), k2 = f(0.2 + h / 2 * k1), k3 = f(0.2 + h / 2 * k2), k4 = f(0.2 + h * k3);
   CHECK(xn(6) == Approx(0.2 + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)).epsilon(1e-14));

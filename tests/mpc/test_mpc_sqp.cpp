@@ -29,8 +29,22 @@ using gust::mpc::SqpSolver;
 
 constexpr double kNaNValue = std::numeric_limits<double>::quiet_NaN();
 
+// The comparison with Ipopt is about the solver, not the tuning: it keeps the OCP it was
+// written for (issue 6's mav_control_rw weights, 25° and [5, 20] m/s² bounds, the AscTec
+// attitude model). On the preset of issue 12 Ipopt itself stops short of kOk on instance 1
+// ("saturating", plain), where the SQP converges.
 MpcConfig<double> config_for(int NG) {
   auto cfg = MpcConfig<double>::hummingbird();
+  cfg.q_pos << 80, 80, 120;
+  cfg.q_vel << 80, 80, 100;
+  cfg.r_u << 1, 50, 50;
+  cfg.thrust_min = 5;
+  cfg.thrust_max = 20;
+  cfg.roll_max = cfg.pitch_max = 0.43633231299858238;
+  cfg.model.tau_roll = 0.20;
+  cfg.model.k_roll = 0.85;
+  cfg.model.tau_pitch = 0.23;
+  cfg.model.k_pitch = 0.86;
   cfg.soft.enabled = NG > 0;
   return cfg;
 }
