@@ -1,4 +1,4 @@
-// PID position controller with disturbance feed-forward, paper §IV-C, eq. (1):
+// PID position controller with disturbance feed-forward, paper §IV-C, eq. (3):
 //   a_des,i = k_p,i e_p,i + k_d,i e_v,i + k_i,i ∫ e_p,i dt − f̂_ext,i / m      (i ∈ {x, y, z})
 // with e_p = p_ref − p, e_v = v_ref − v, plus the reference acceleration feed-forward a_ref of
 // the guidance (switchable), then a_des → thrust + attitude (AccelerationToAttitude, which adds
@@ -53,7 +53,7 @@ class PidPositionController final : public PositionController<Scalar> {
     /// Position-error saturation for large set-point changes: the P term uses e_p,i clamped to
     /// ±max_approach_speed_i · k_d,i / k_p,i, so that k_p e_p + k_d e_v = k_d (v_ref + (k_p/k_d) e_p
     /// − v) asks for an approach speed of at most max_approach_speed_i (PX4's cascaded position →
-    /// velocity form behaves the same). Small errors see eq. (1) unchanged; large steps stay in
+    /// velocity form behaves the same). Small errors see eq. (3) unchanged; large steps stay in
     /// the linear range instead of riding the tilt limit, which is what makes them overdamped.
     /// An axis with k_d,i = 0 has no velocity term whose approach speed the clamp could set (the
     /// clamp would be 0 and remove the P action): there the cap is off.
@@ -73,7 +73,7 @@ class PidPositionController final : public PositionController<Scalar> {
     Validation validate() const {
       Validation v("pid");
       // Gains of 1e6 are already far beyond any attitude loop's bandwidth; the band and the
-      // approach cap may be ∞ (eq. (1) exactly), so they have no upper bound.
+      // approach cap may be ∞ (eq. (3) exactly), so they have no upper bound.
       v.all_in_range("kp", kp, 0.0, 1e6);
       v.all_in_range("kd", kd, 0.0, 1e6);
       v.all_in_range("ki", ki, 0.0, 1e6);

@@ -1,4 +1,4 @@
-// Configuration of the MPC's optimal control problem (paper §IV-D, eq. (6)): horizon, model,
+// Configuration of the MPC's optimal control problem (paper §IV-D, eq. (4)): horizon, model,
 // weights, input bounds and the optional soft cross-track constraint, with the reference
 // preset every comparison in gust uses (`MpcConfig::hummingbird()`: the weights ETH's
 // mav_control_rw ships for the AscTec Hummingbird frame of the paper's vehicle, the attitude
@@ -74,7 +74,7 @@ struct MpcConfig {
   int dare_max_iter = 100000;
   Scalar dare_tol = std::is_same_v<Scalar, float> ? Scalar(1e-6) : Scalar(1e-12);
 
-  /// The reference configuration (issue 6's weights, issue 12's model and limits).
+  /// The reference configuration (the weights, model and limits tuned in docs/control.md, "Tunings").
   static MpcConfig hummingbird() { return MpcConfig{}; }
 
   /// This configuration with its mass and input box set from `limits` (thrust in N → the

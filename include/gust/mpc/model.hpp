@@ -39,6 +39,15 @@ inline constexpr int kDim = 9;
 static_assert(tiles<kDim>(pos, vel, att), "MPC state layout must tile");
 }  // namespace state_idx
 
+/// Columns of the shooting step's live sensitivities (ShootingModel::TransSens): v, the
+/// attitude φ θ ψ, and the input u.
+namespace sens_col {
+inline constexpr Slice<0, 3> vel{};
+inline constexpr Slice<3, 3> att{};
+inline constexpr Slice<6, 3> input{};
+static_assert(tiles<9>(vel, att, input), "the live columns must tile");
+}  // namespace sens_col
+
 /// Layout of the MPC input u = [T φ_ref θ_ref] (T mass-normalised, [m/s²]).
 namespace input_idx {
 inline constexpr int kThrust = 0;
@@ -84,8 +93,9 @@ class ShootingModel {
   using MatXX = Mat<Scalar, kNx, kNx>;
   using MatXU = Mat<Scalar, kNx, kNu>;
   using V3 = Vec3<Scalar>;
-  /// Sensitivity of the translational rows (p, v) w.r.t. the live columns
-  /// (v, φ, θ, ψ, T, φ_ref, θ_ref); everything else of [A B] is constant (see constant_*).
+  /// Sensitivity of the translational rows (p, v: state_idx::pos, vel) w.r.t. the live
+  /// columns (v, φ, θ, ψ, T, φ_ref, θ_ref: sens_col); everything else of [A B] is constant
+  /// (see constant_*).
   using TransSens = Mat<Scalar, 6, 9>;
 
   static constexpr Scalar kDefaultTs = Scalar(0.1);
@@ -179,8 +189,10 @@ class ShootingModel {
   /// Writes the live block D into A and B (whose other entries must hold constant_A/B()).
   template <typename DA, typename DB>
   static void expand(const TransSens& D, Eigen::MatrixBase<DA>& A, Eigen::MatrixBase<DB>& B) {
-    A.template block<6, 6>(0, 3) = D.template leftCols<6>();
-    B.template topRows<6>() = D.template rightCols<3>();
+    // Rows p, v of A's columns v, φ, θ, ψ and of B (all of u).
+    A.template block<state_idx::att.start, sens_col::input.start>(state_idx::pos.start, state_idx::vel.start) =
+        D.template leftCols<sens_col::input.start>();
+    B.template topRows<state_idx::att.start>() = D.template rightCols<sens_col::input.size>();
   }
 
   /// The entries of ∂x⁺/∂x that do not depend on (x, u): ∂p⁺/∂p = I, the attitude rows.
@@ -266,7 +278,8 @@ class ShootingModel {
     const Scalar w[4] = {Scalar(1), Scalar(2), Scalar(2), Scalar(1)};
     const Scalar kd = p_.drag;
     // Columns of the live sensitivity block.
-    constexpr int cV = 0, cPhi = 3, cTheta = 4, cPsi = 5, cT = 6, cPhiR = 7, cThetaR = 8;
+    constexpr int cV = sens_col::vel.start, cPhi = sens_col::att.start, cTheta = cPhi + 1, cPsi = cPhi + 2;
+    constexpr int cT = sens_col::input.start, cPhiR = cT + 1, cThetaR = cT + 2;
 
     V3 kv = V3::Zero();
     V3 sum_v = V3::Zero();  // Σ w_i kv_i
@@ -306,9 +319,9 @@ class ShootingModel {
     xn(state_idx::kYaw) = psi;
     if constexpr (kSens) {
       D->template topRows<3>() = h2_6 * dsum_p;
-      D->template block<3, 3>(0, cV).diagonal().array() += h_;
+      blk(*D, state_idx::pos, sens_col::vel).diagonal().array() += h_;
       D->template bottomRows<3>() = (h_ / Scalar(6)) * dsum_v;
-      D->template block<3, 3>(3, cV).diagonal().array() += Scalar(1);
+      blk(*D, state_idx::vel, sens_col::vel).diagonal().array() += Scalar(1);
     }
   }
 

@@ -46,10 +46,10 @@ struct MpcControllerConfig {
   /// position [m] (moved towards it along the line between them). A far set point (a 30 m
   /// step, a reference kilometres away) then asks for what a 2 m step asks for, which the
   /// input bounds can deliver without trading altitude for tilt, and the QP's data stay of the
-  /// size the tolerances are made for; references within the radius are unchanged. 1 m since
-  /// the preset's horizontal weight became 600 (issue 12): at 2 m a 30 m step cut the thrust to
-  /// 0.48 g for the tilt (tests/mpc/test_robustness_mpc.cpp); at 1 m it keeps 0.96 g, and a 1 m
-  /// step or a landing is unaffected.
+  /// size the tolerances are made for; references within the radius are unchanged. With the
+  /// preset's horizontal weight a larger radius lets a 30 m step trade too much thrust for tilt
+  /// (tests/mpc/test_robustness_mpc.cpp checks the altitude it keeps); a 1 m step or a landing
+  /// is unaffected.
   Scalar max_position_error = Scalar(1);
 
   Validation validate() const noexcept {
