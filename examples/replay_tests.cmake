@@ -19,19 +19,10 @@ file(WRITE ${replay_dir}/vehicle.yaml "preset: hummingbird_700g\nmass: 0.7\n")
 file(WRITE ${replay_dir}/px4_quad.yaml "preset: px4_quad_x\nmass: 0.7\narm_length: 0.17\n")
 file(WRITE ${replay_dir}/not_a_log.ulg "time,x\n0,1\n")
 
-# gust_replay_case(<name> CODE <exit status> ARGS a|b [OUT text] [ERR text] [FILE path])
+# gust_replay_case(<name> CODE <exit status> ARGS a|b [OUT text] [ERR text] [FILE path]): a
+# gust_tool_case that needs the logs written by the fixture.
 function(gust_replay_case name)
-  cmake_parse_arguments(C "" "CODE;ARGS;OUT;ERR;FILE" "" ${ARGN})
-  set(defs -DEXE=$<TARGET_FILE:gust_replay> -DEXPECT_CODE=${C_CODE} "-DARGS=${C_ARGS}")
-  foreach(pair OUT:EXPECT_OUT ERR:EXPECT_ERR FILE:EXPECT_FILE)
-    string(REPLACE ":" ";" kv ${pair})
-    list(GET kv 0 key)
-    list(GET kv 1 var)
-    if(DEFINED C_${key})
-      list(APPEND defs "-D${var}=${C_${key}}")
-    endif()
-  endforeach()
-  add_test(NAME examples/gust_replay/${name} COMMAND ${CMAKE_COMMAND} ${defs} -P ${replay_check})
+  gust_tool_case(gust_replay ${name} ${ARGN})
   set_tests_properties(examples/gust_replay/${name} PROPERTIES FIXTURES_REQUIRED gust_replay_logs)
 endfunction()
 
