@@ -239,6 +239,15 @@ TEST_CASE("ulog reader: bad files are refused with a reason", "[io][ulog]") {
   CHECK(b.error.status == UlogStatus::kCorrupt);
   CHECK(b.error.message.find("without ':'") != std::string::npos);
 
+  // Found by tests/fuzz/fuzz_ulog.cpp: a field name twice in one format (there a scalar and an
+  // array) made a laid-out field unreachable by its name. Such a format is refused.
+  UlogWriter twice;
+  twice.format("dup:uint64_t timestamp;float vy;float[2] vy;");
+  twice.add_logged(0, 1, "dup");
+  const UlogFile t = gust::io::parse_ulog(twice.bytes.data(), twice.bytes.size(), {false});
+  CHECK(t.error.status == UlogStatus::kCorrupt);
+  CHECK(t.error.message.find("defined twice") != std::string::npos);
+
   CHECK(gust::io::read_ulog("/nonexistent/x.ulg").error.status == UlogStatus::kReadError);
 }
 

@@ -114,6 +114,9 @@ inline std::string parse_format(const char* text, std::size_t n, UlogFormat* out
     if (!split_type(item.substr(0, sp), &f.type_name, &f.array) || !valid_name(f.name))
       return "field '" + item + "' of format " + out->name + " is malformed";
     if (!scalar_type(f.type_name, &f.type)) f.type = UlogType::kNested;
+    // A field is found by its name (UlogFile::leaf), so a name may appear once.
+    for (const UlogField& g : out->fields)
+      if (g.name == f.name) return "field '" + f.name + "' of format " + out->name + " is defined twice";
     out->fields.push_back(f);
   }
   if (out->fields.empty()) return "format " + out->name + " has no fields";
