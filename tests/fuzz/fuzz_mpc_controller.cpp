@@ -4,8 +4,9 @@
 // references over the horizon (position, velocity, acceleration, tangent, yaw, yaw rate, and
 // how they move with τ), disturbance estimates (valid or not, any force), t and dt.
 // Invariants after every call: a valid status; a finite setpoint; thrust within
-// [m·thrust_min, m·thrust_max]; roll and pitch of the attitude setpoint within roll_max and
-// pitch_max; a unit attitude quaternion. Run: tests/fuzz/run.sh mpc_controller.
+// [m·thrust_min, m·thrust_max]; the thrust axis tilted no more than the roll/pitch box allows
+// (the heading is the reference yaw, so the sent Euler angles themselves may differ); a unit
+// attitude quaternion. Run: tests/fuzz/run.sh mpc_controller.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -41,9 +42,11 @@ void check(const Controller& c, gust::Status s, const gust::AttitudeThrustSetpoi
   GUST_FUZZ_CHECK(out.thrust >= ocp.mass * ocp.thrust_min * (1 - tol));
   GUST_FUZZ_CHECK(out.thrust <= ocp.mass * ocp.thrust_max * (1 + tol));
   GUST_FUZZ_CHECK(std::abs(out.q_W_B.norm() - 1.0) <= 1e-9);
-  const gust::Vec3<double> rpy = gust::euler_from_quaternion(out.q_W_B);
-  GUST_FUZZ_CHECK(std::abs(rpy(0)) <= ocp.roll_max + 1e-9);
-  GUST_FUZZ_CHECK(std::abs(rpy(1)) <= ocp.pitch_max + 1e-9);
+  // The thrust axis is the plan's, R(φ, θ, ψ̂) e_z with |φ|, |θ| within their bounds, flown at
+  // the reference heading (mpc_controller.hpp): its tilt, not each sent Euler angle, is bounded,
+  // cos(tilt) = cos φ cos θ ≥ cos(roll_max) cos(pitch_max).
+  const double up = (out.q_W_B * gust::Vec3<double>::UnitZ()).z();
+  GUST_FUZZ_CHECK(up >= std::cos(ocp.roll_max) * std::cos(ocp.pitch_max) - 1e-9);
 }
 
 template <class Controller>

@@ -97,10 +97,12 @@ class FilterCore {
     static_assert(MT::kIsSelection, "reset_to_measurement needs a selection measurement");
     if (!initialized_) return this->ready();
     mask = clip_mask<MT::kDim>(mask);
-    typename MT::Innovation nu;
-    int dof = 0;
-    const Status s = checked_innovation(meas, z, mask, nu, &dof);
+    Status s = Status::kOk;
+    if constexpr (MT::kHasCheck) s = meas.check(z, mask);
     if (s != Status::kOk) return s;
+    const typename MT::Innovation nu = meas.innovation(x_, z);
+    int dof = 0;
+    if (check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
     make_full();
     return selection_reset(model_, x_, P_[cur_], meas, nu, mask);
   }
@@ -156,31 +158,20 @@ class FilterCore {
     return Status::kOk;
   }
 
-  /// The model's measurement check and the innovation with its finiteness check (*dof: the
-  /// number of components fused).
-  template <class Z>
-  Status checked_innovation(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
-                            MeasurementMask mask, typename MeasurementTraits<Z, Model>::Innovation& nu,
-                            int* dof) const noexcept {
-    using MT = MeasurementTraits<Z, Model>;
-    if constexpr (MT::kHasCheck) {
-      const Status s = meas.check(z, mask);
-      if (s != Status::kOk) return s;
-    }
-    nu = meas.innovation(x_, z);
-    if (check_innovation(nu, mask, dof) != Status::kOk) return Status::kNanInput;
-    return Status::kOk;
-  }
-
   template <class Z>
   Status update_impl(const Z& meas, const typename MeasurementTraits<Z, Model>::Measurement& z,
                      MeasurementMask mask) noexcept {
     using MT = MeasurementTraits<Z, Model>;
     if (!initialized_) return this->ready();
-    typename MT::Innovation nu;
+    // The checks and the innovation, written out: through a helper with an out-parameter the
+    // EKF step took ~15 instructions more.
+    if constexpr (MT::kHasCheck) {
+      const Status s = meas.check(z, mask);
+      if (s != Status::kOk) return s;
+    }
+    const typename MT::Innovation nu = meas.innovation(x_, z);
     int dof = 0;
-    const Status s = checked_innovation(meas, z, mask, nu, &dof);
-    if (s != Status::kOk) return s;
+    if (check_innovation(nu, mask, &dof) != Status::kOk) return Status::kNanInput;
     last_.dof = dof;
     if (dof == 0) return Status::kOk;
     if constexpr (MT::kIsSelection) {
