@@ -34,15 +34,19 @@ using ReplayEkf = gust::DisturbanceEstimator<gust::DisturbanceEkf<double>, 4>;
 // too would cost the sanitizer build a quarter minute.
 using ReplayUkf = gust::DisturbanceEstimator<gust::DisturbanceUkf<double>, 4>;
 
-// A weight drop at half time of a hover, mocap grade, recorded at every estimator call.
-std::vector<gust_test::SimSample> record_weight_drop(double duration) {
-  const auto scenario = gust::sim::weight_drop_scenario(gust::sim::StateSensorParams::mocap(), duration / 2, duration);
+// A scenario flown by the default PID, recorded at every estimator call.
+std::vector<gust_test::SimSample> record_flight(const gust::sim::Scenario<4>& scenario) {
   gust::PidPositionController<double> pid;
   gust_test::SimRecorder rec;
   gust::sim::RunOptions opt;
   opt.keep_trace = false;
   gust::sim::run_scenario<4>(scenario, pid, &rec, opt);
   return rec.samples;
+}
+
+// A weight drop at half time of a hover, mocap grade.
+std::vector<gust_test::SimSample> record_weight_drop(double duration) {
+  return record_flight(gust::sim::weight_drop_scenario(gust::sim::StateSensorParams::mocap(), duration / 2, duration));
 }
 
 // An external force that is a random walk of known density [N/√s] per world axis.
@@ -75,12 +79,7 @@ std::vector<gust_test::SimSample> record_random_walk(double duration) {
   scenario.add_disturbances = [density](gust::sim::Simulator<4>& sim) {
     sim.add_disturbance(std::make_unique<ReplayRandomWalkForce>(density));
   };
-  gust::PidPositionController<double> pid;
-  gust_test::SimRecorder rec;
-  gust::sim::RunOptions opt;
-  opt.keep_trace = false;
-  gust::sim::run_scenario<4>(scenario, pid, &rec, opt);
-  return rec.samples;
+  return record_flight(scenario);
 }
 
 // The weight drop at 2 s of a 4 s hover.
