@@ -330,6 +330,25 @@ TEST_CASE("QP: rejected data still return inputs within their consistent bounds"
   }
 }
 
+namespace {
+
+// A decoded fuzz problem (N = 1, NG = 1) solved as its options byte 0x10 did: active set, IPM
+// fallback and polish on, no warm start, residual check off; the solution must be finite.
+gust::mpc::OcpQpSolution<double, 3, 2, 1> solve_decoded_without_residual_check(
+    const gust::mpc::OcpQp<double, 3, 2, 1>& qp, const Eigen::Matrix<double, 3, 1>& x0) {
+  Options o;
+  o.warm_start = false;
+  o.compute_residuals = false;
+  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
+  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
+  const Status st = solver.solve(qp, x0, sol);
+  INFO("status " << gust::to_string(st) << ", u0 = " << sol.u[0].transpose());
+  CHECK(sol.all_finite());
+  return sol;
+}
+
+}  // namespace
+
 // Found by tests/fuzz/fuzz_qp.cpp (decoded with -DGUST_FUZZ_DUMP): dynamics with a -DBL_MAX
 // and a 2e182 entry make the active-set iterate NaN, and its refinement's max norm dropped the
 // NaN (std::max), so the solver returned kOk with u = NaN (residual check off). Now a NaN
@@ -370,14 +389,7 @@ TEST_CASE("QP: a NaN iterate is never reported as kOk", "[qp]") {
   qp[1].z_lb << 19.99969482421875;
   qp[1].z_ub << 19.99969482421875;
   x0 << 1.99993896484375, 1.99993896484375, -1.87451171875;
-  Options o;
-  o.warm_start = false;
-  o.compute_residuals = false;  // options byte 0x10: active set, IPM fallback and polish on
-  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
-  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
-  const Status st = solver.solve(qp, x0, sol);
-  INFO("status " << gust::to_string(st) << ", u0 = " << sol.u[0].transpose());
-  CHECK(sol.all_finite());
+  const auto sol = solve_decoded_without_residual_check(qp, x0);
   CHECK(sol.u[0](0) <= 0.0);
   CHECK(sol.u[0](1) <= 0.0);
 }
@@ -434,14 +446,7 @@ TEST_CASE("QP: without the residual check a kOk point is within its input box", 
   qp[1].z_lb << 0;
   qp[1].z_ub << 0;
   x0 << 0.19970703125, 0.80908203125, -0.30029296875;
-  Options o;
-  o.warm_start = false;
-  o.compute_residuals = false;  // options byte 0x10: active set, IPM fallback and polish on
-  gust::mpc::OcpQpSolver<double, 3, 2, 1> solver(gust::mpc::QpDims<3, 2, 1>{1}, o);
-  gust::mpc::OcpQpSolution<double, 3, 2, 1> sol(1);
-  const Status st = solver.solve(qp, x0, sol);
-  INFO("status " << gust::to_string(st) << ", u0 = " << sol.u[0].transpose());
-  CHECK(sol.all_finite());
+  const auto sol = solve_decoded_without_residual_check(qp, x0);
   CHECK(sol.u[0](0) <= qp[0].u_ub(0));
   CHECK(sol.u[0](1) >= qp[0].u_lb(1));
   CHECK(sol.u[0](1) <= qp[0].u_ub(1));
