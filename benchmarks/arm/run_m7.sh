@@ -227,7 +227,7 @@ ekf=$(awk '$1 == "gust-insn" && $2 == "id=0" { split($4, a, "="); o = a[2] } $1 
 pid=$(awk '$1 == "gust-insn" && $2 == "id=0" { split($4, a, "="); o = a[2] } $1 == "gust-insn" && $2 == "id=5" { split($4, a, "="); print a[2] - o }' "$out/all.insn")
 read -r f r < <(sizes ekf)
 so=$(awk '$1 == "gust-m7" && $2 == "sizeof_ekf" { print $3 }' "$out/all.out")
-st=$(awk '$1 == "gust-m7" && $2 == "stack_ekf" { print $3 }' "$out/all.out")
+st=$(awk '$1 == "gust-m7" && $2 == "stack_ekf_i" { print $3 }' "$out/all.out")
 ss=$(awk '$1 == "gust-m7" && $2 == "stack_ekf_s" { print $3 }' "$out/all.out")
 verdict() { awk -v v="$1" -v l="$2" 'BEGIN { print (v + 0 <= l + 0) ? "met" : "MISSED" }'; }
 printf "   %-36s %10s vs %8s  %s\n" "EKF instructions per step" "$ekf" 35000 "$(verdict "$ekf" 35000)"

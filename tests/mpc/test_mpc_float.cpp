@@ -2,6 +2,11 @@
 // float, explicitly instantiated in this one file, and the float controller and QP solver run.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "../../benchmarks/common/synthetic_landing.hpp"
 #include "gust/mpc/mpc.hpp"
 #include "hover_qp_model.hpp"
 #include "mpc_test_support.hpp"
@@ -40,9 +45,9 @@ TEST_CASE("mpc: float controller runs and holds hover", "[mpc][float]") {
   CHECK(sp.thrust == Approx(0.7f * 9.81f).epsilon(1e-3));
 }
 
-TEST_CASE("QP: float instantiation solves a hover QP", "[qp]") {
-  using SolverF = gust::mpc::OcpQpSolver<float, 9, 3, 2>;
-  const int N = 10;
+namespace {
+
+gust::mpc::OcpQp<float, 9, 3, 2> float_hover_qp(int N) {
   qp_test::HoverQp<2> model;
   gust::mpc::OcpQp<double, 9, 3, 2> qpd(N);
   model.fill(qpd, 3.0);
@@ -59,17 +64,95 @@ TEST_CASE("QP: float instantiation solves a hover QP", "[qp]") {
     s.Z_lb = d.Z_lb.cast<float>(), s.Z_ub = d.Z_ub.cast<float>();
     s.z_lb = d.z_lb.cast<float>(), s.z_ub = d.z_ub.cast<float>();
   }
-  // Float tolerances relative to the data scale (the DARE terminal weight is ~1e3).
-  gust::mpc::QpOptions<float> o;
-  o.tol_stat = o.tol_comp = 1e-2f;
-  o.tol_eq = o.tol_ineq = 1e-4f;
-  SolverF solver(gust::mpc::QpDims<9, 3, 2>{N}, o);
-  gust::mpc::OcpQpSolution<float, 9, 3, 2> sol(N);
+  return qp;
+}
+
+}  // namespace
+
+TEST_CASE("QP: float instantiation solves a hover QP", "[qp]") {
+  using SolverF = gust::mpc::OcpQpSolver<float, 9, 3, 2>;
+  const int N = 10;
+  const auto qp = float_hover_qp(N);
   Eigen::Matrix<float, 9, 1> x0 = Eigen::Matrix<float, 9, 1>::Zero();
   x0(1) = 0.5f;
-  const Status st = solver.solve(qp, x0, sol);
-  INFO("status " << gust::to_string(st) << " stat " << sol.stats.res_stat << " comp "
-                 << sol.stats.res_comp);
-  CHECK(gust::is_ok(st));
-  CHECK(sol.all_finite());
+  // The default float tolerances (the DARE terminal weight is ~1e3, so stationarity meets
+  // them only through its rounding floor), both algorithms, with the independent KKT check.
+  for (const auto alg : {gust::mpc::QpAlgorithm::kActiveSet, gust::mpc::QpAlgorithm::kInteriorPoint}) {
+    gust::mpc::QpOptions<float> o;
+    o.algorithm = alg;
+    SolverF solver(gust::mpc::QpDims<9, 3, 2>{N}, o);
+    gust::mpc::OcpQpSolution<float, 9, 3, 2> sol(N);
+    const Status st = solver.solve(qp, x0, sol);
+    INFO(gust::mpc::to_string(alg) << ": status " << gust::to_string(st) << " stat " << sol.stats.res_stat
+                                   << " above floor " << sol.stats.res_stat_excess << " comp "
+                                   << sol.stats.res_comp << " eq " << sol.stats.res_eq << " ineq " << sol.stats.res_ineq
+                                   << " dual " << sol.stats.res_dual << " fallback " << sol.stats.fallback);
+    CHECK(gust::is_ok(st));
+    CHECK_FALSE(sol.stats.fallback);
+    CHECK(sol.all_finite());
+    CHECK(sol.stats.res_stat_excess <= o.tol_stat);
+    CHECK(sol.stats.res_stat_excess <= sol.stats.res_stat);
+  }
+}
+
+// The soft-constrained RTI in float where the slack does work: gust_bench_mpc's synthetic
+// landing, flown by the double controller, replayed through SqpSolver<float, 2> and
+// <double, 2> with default options. Before the stationarity test knew its rounding floor, the
+// float QP failed in 185 of these 400 calls once the slack became active (its stationarity
+// stalled at ~1e-4 against multipliers of ~1e3) and its inputs wandered off the double ones.
+TEST_CASE("mpc: float soft RTI converges where the slack is active", "[mpc][float]") {
+  struct Sample {
+    double t;
+    gust::Vec<double, 9> x;
+    gust::Vec3<double> f;
+  };
+  gust::mpc::MpcControllerConfig<double> ccfg;
+  gust::mpc::MpcController<double> ctrl(ccfg);
+  gust_bench::SyntheticLanding<double> loop(ccfg);
+  std::vector<Sample> rec;
+  for (int i = 0; i < 400; ++i)
+    loop.step(
+        ctrl, i, [&](double t, const gust::Vec<double, 9>& x, const gust::Vec3<double>& f) { rec.push_back({t, x, f}); },
+        [](auto&& call) { return call(); });
+  auto replay = [&rec](auto scalar, int& bad, int& active) {
+    using S = decltype(scalar);
+    gust::mpc::MpcConfig<S> cfg = gust::mpc::MpcConfig<S>::hummingbird();
+    cfg.soft.enabled = true;
+    gust::mpc::SqpSolver<S, 2> sqp(cfg, gust::mpc::SqpOptions<S>{});
+    gust::mpc::OcpData<S, 2> data(cfg.N);
+    gust_bench::LandingReference<S> ref;
+    std::vector<gust::Vec3<double>> u;
+    bad = active = 0;
+    for (const Sample& smp : rec) {
+      const gust::Vec<S, 9> x = smp.x.cast<S>();
+      if (sqp.initialized()) sqp.shift(S(0.01) / cfg.Ts, data.a_ext);
+      ref.t0 = S(smp.t);
+      data.a_ext = smp.f.cast<S>() / cfg.mass;
+      for (int k = 0; k <= cfg.N; ++k) data.set_stage(k, ref.reference_at(S(k) * cfg.Ts), x(8), cfg);
+      if (!sqp.initialized()) sqp.initialize(data, x);
+      const Status sp = sqp.prepare(data), sf = sqp.feedback(x);
+      bad += sp != Status::kOk || sf != Status::kOk;
+      const auto& sol = sqp.solution();
+      bool act = false;
+      for (std::size_t k = 1; k < sol.s_lb.size(); ++k)
+        act = act || sol.s_lb[k].maxCoeff() > S(0) || sol.s_ub[k].maxCoeff() > S(0);
+      active += act;
+      u.push_back(sqp.first_input().template cast<double>());
+    }
+    return u;
+  };
+  int bad_f = 0, active_f = 0, bad_d = 0, active_d = 0;
+  const auto uf = replay(0.0f, bad_f, active_f);
+  const auto ud = replay(0.0, bad_d, active_d);
+  CHECK(bad_d == 0);
+  CHECK(active_d >= 100);  // the slack does work in this sequence
+  CHECK(bad_f == 0);
+  CHECK(active_f >= active_d - 5);
+  std::vector<double> err;
+  for (std::size_t i = 0; i < ud.size(); ++i)
+    err.push_back(((uf[i] - ud[i]).array().abs() / (1.0 + ud[i].array().abs())).maxCoeff());
+  std::sort(err.begin(), err.end());
+  INFO("relative input difference float - double: median " << err[err.size() / 2] << ", worst " << err.back());
+  CHECK(err[err.size() / 2] < 1e-5);
+  CHECK(err.back() < 1e-2);  // a call or two next to a working-set change: 3.5e-3
 }

@@ -70,6 +70,18 @@ inline void SqpSolver<Scalar, NG>::evaluate_kkt() noexcept {
     }
   }
   kkt_.evaluate(qp_, VecX::Zero(), mult_);
+  const auto& m = mult_.stats;
+  // Full SQP, primal residuals met but not the dual ones: measure those beyond their rounding
+  // floors (rounding_floor.hpp; they bind in float), in a second pass that only such iterates
+  // pay (real-time iteration only reports the residuals).
+  if (opt_.mode == SqpMode::kFull && m.res_eq <= opt_.tol_eq && m.res_ineq <= opt_.tol_ineq &&
+      (m.res_stat > opt_.tol_stat || m.res_dual > opt_.tol_stat || m.res_comp > opt_.tol_comp)) {
+    QpOptions<Scalar> tol;  // the NLP's tolerances, in the roles converged() gives them
+    tol.tol_stat = opt_.tol_stat;
+    tol.tol_ineq = opt_.tol_stat;  // the dual residual's
+    tol.tol_comp = opt_.tol_comp;
+    kkt_.evaluate(qp_, VecX::Zero(), mult_, &tol);
+  }
   auto& s = sol_.stats;
   s.kkt_stat = mult_.stats.res_stat;
   s.kkt_eq = mult_.stats.res_eq;
@@ -81,7 +93,7 @@ inline void SqpSolver<Scalar, NG>::evaluate_kkt() noexcept {
 template <typename Scalar, int NG>
 inline bool SqpSolver<Scalar, NG>::converged() const noexcept {
   const auto& s = sol_.stats;
-  return s.kkt_stat <= opt_.tol_stat && s.kkt_dual <= opt_.tol_stat && s.kkt_eq <= opt_.tol_eq &&
+  return mult_.stats.res_stat_excess <= opt_.tol_stat && s.kkt_dual <= opt_.tol_stat && s.kkt_eq <= opt_.tol_eq &&
          s.kkt_ineq <= opt_.tol_ineq && s.kkt_comp <= opt_.tol_comp;
 }
 

@@ -25,6 +25,7 @@
 #include "gust/mpc/qp/options.hpp"
 #include "gust/mpc/qp/problem.hpp"
 #include "gust/mpc/qp/riccati.hpp"
+#include "gust/mpc/qp/rounding_floor.hpp"
 #include "gust/mpc/qp/solution.hpp"
 
 #ifdef GUST_QP_DEBUG
@@ -320,6 +321,7 @@ class ActiveSetQp {
   // Iterative refinement of the final Newton point (see the definition); false when the
   // stationarity residual stays above tol_stat.
   bool refine(QpStats<Scalar>& stats) noexcept;
+  Scalar stationarity_excess() const noexcept;
 
   void fill_solution(Solution& sol) const noexcept {
     int active = 0;

@@ -19,6 +19,7 @@
 #include "gust/mpc/qp/options.hpp"
 #include "gust/mpc/qp/problem.hpp"
 #include "gust/mpc/qp/riccati.hpp"
+#include "gust/mpc/qp/rounding_floor.hpp"
 #include "gust/mpc/qp/solution.hpp"
 
 #ifdef GUST_QP_DEBUG
@@ -70,7 +71,10 @@ class InteriorPointQp {
         status = Status::kQpFailure;
         break;
       }
-      if (res.stat <= opt_.tol_stat && res.prim <= opt_.tol_ineq && res.comp <= opt_.tol_comp) {
+      // Stationarity within tol_stat, or within tol_stat of its rounding floor
+      // (rounding_floor.hpp), evaluated only when the absolute test fails.
+      if (res.prim <= opt_.tol_ineq && res.comp <= opt_.tol_comp &&
+          (res.stat <= opt_.tol_stat || stationarity_excess() <= opt_.tol_stat)) {
         status = Status::kOk;
         break;
       }
@@ -184,6 +188,7 @@ class InteriorPointQp {
 
   // Stationarity residuals (stored for the step), primal residuals, complementarity.
   Residuals residuals() noexcept;
+  Scalar stationarity_excess() const noexcept;
 
   // Barrier weights of stage k into the Riccati stage (soft slacks eliminated).
   void set_weights(int k) noexcept;

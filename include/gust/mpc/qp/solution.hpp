@@ -34,10 +34,15 @@ struct QpStats {
   int stages_factorized = 0;  ///< Riccati stage factorizations in solve() (not prepare()).
   int active_constraints = 0;
   Scalar res_stat = Scalar(0);  ///< KKT residuals (infinity norms), if computed.
+  /// Stationarity above its rounding floor (rounding_floor.hpp), the measure the tolerance
+  /// applies to; at most res_stat.
+  Scalar res_stat_excess = Scalar(0);
   Scalar res_eq = Scalar(0);
   Scalar res_ineq = Scalar(0);  ///< Primal: bound, row and slack violations.
-  Scalar res_dual = Scalar(0);  ///< Dual: negative multipliers (incl. the slacks' bounds).
-  Scalar res_comp = Scalar(0);  ///< Complementarity: max |multiplier * constraint slack|.
+  /// Dual: negative multipliers (incl. the slacks' bounds, beyond their rounding floor).
+  Scalar res_dual = Scalar(0);
+  /// Complementarity: max |multiplier * constraint slack|, the slack beyond its rounding floor.
+  Scalar res_comp = Scalar(0);
   Scalar objective = Scalar(0);
 };
 

@@ -148,8 +148,13 @@ class OcpQpSolver {
     if (opt_.algorithm == QpAlgorithm::kActiveSet) {
       status = prep_status_ == Status::kOk ? as_.solve(x0, sol) : prep_status_;
       if (status == Status::kOk && opt_.compute_residuals) {
-        kkt_.evaluate(qp, x0, sol);
+        kkt_.evaluate(qp, x0, sol, &opt_);
         evaluated = true;
+#ifdef GUST_QP_DEBUG
+        std::printf("active set: residuals stat %.2e (above floor %.2e) eq %.2e ineq %.2e dual %.2e comp %.2e\n",
+                    double(sol.stats.res_stat), double(sol.stats.res_stat_excess), double(sol.stats.res_eq),
+                    double(sol.stats.res_ineq), double(sol.stats.res_dual), double(sol.stats.res_comp));
+#endif
         if (!within_tolerances(sol.stats)) status = Status::kMaxIter;
       }
       if (status != Status::kOk && opt_.fallback_to_ipm) {
@@ -176,7 +181,7 @@ class OcpQpSolver {
       evaluated = false;
     }
     if (opt_.compute_residuals) {
-      if (!evaluated) kkt_.evaluate(qp, x0, sol);
+      if (!evaluated) kkt_.evaluate(qp, x0, sol, &opt_);
       // A solver never claims kOk above its tolerances (the algorithms' own tests use their
       // internal residuals; this is the independent check on the returned point).
       if (status == Status::kOk && !within_tolerances(sol.stats)) status = Status::kMaxIter;
@@ -184,7 +189,7 @@ class OcpQpSolver {
       if (known_finite && status != Status::kOk && !sol.all_finite()) {
         sol.set_zero();
         sol.x[0] = x0;
-        kkt_.evaluate(qp, x0, sol);
+        kkt_.evaluate(qp, x0, sol, &opt_);
       }
     }
     // Without the residual check nothing independent certifies a kOk point, and the active
@@ -200,7 +205,7 @@ class OcpQpSolver {
     // so whatever a caller applies is within bounds. A kOk point meets them to tol_ineq.
     if (status != Status::kOk) {
       project_inputs(qp, sol);
-      if (opt_.compute_residuals) kkt_.evaluate(qp, x0, sol);
+      if (opt_.compute_residuals) kkt_.evaluate(qp, x0, sol, &opt_);
     }
     sol.stats.status = status;
     has_guess_ = false;
@@ -209,7 +214,7 @@ class OcpQpSolver {
 
   /// True when the residuals in `s` (as filled by KktEvaluator) meet the options' tolerances.
   bool within_tolerances(const QpStats<Scalar>& s) const noexcept {
-    return s.res_stat <= opt_.tol_stat && s.res_eq <= opt_.tol_eq &&
+    return s.res_stat_excess <= opt_.tol_stat && s.res_eq <= opt_.tol_eq &&
            s.res_ineq <= opt_.tol_ineq && s.res_dual <= opt_.tol_ineq &&
            s.res_comp <= opt_.tol_comp;
   }
@@ -296,7 +301,7 @@ class OcpQpSolver {
       as_.set_working_set(qp, sol, /*keep_multipliers=*/attempt == 0);
       if (as_.prepare(qp) != Status::kOk) break;
       if (as_.solve(x0, polish_) != Status::kOk) continue;
-      kkt_.evaluate(qp, x0, polish_);
+      kkt_.evaluate(qp, x0, polish_, &opt_);
       const auto& p = polish_.stats;
 #ifdef GUST_QP_DEBUG
       std::printf("polish %d: newton %d alm %d residuals %.2e %.2e %.2e %.2e %.2e\n", attempt,

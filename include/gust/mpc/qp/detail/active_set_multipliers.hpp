@@ -61,12 +61,24 @@ inline Scalar ActiveSetQp<Scalar, NX, NU, NG>::update_multipliers() noexcept {
   using std::abs;
   Scalar res(0);
   const Scalar ratio = opt_.tol_ineq / opt_.tol_comp;
-  auto upd = [&res, ratio](auto& c, Scalar rho_or_zero, const Vec<Scalar, NG>* rho_g) {
+  constexpr Scalar kUlps = stationarity_floor<Scalar, NX, NU, NG>(Scalar(1));
+  // e is a held side's constraint residual |bound - y|; the part of it within the rounding
+  // floor of y and the bound (rounding_floor.hpp) is not a violation: in float a bound of 10
+  // is only resolved to 1e-6, which a multiplier of 1e3 would turn into a complementarity
+  // error of 1e-3. The floor costs only the sides above the tolerance.
+  const Scalar tol = opt_.tol_ineq;
+  auto upd = [&res, ratio, tol](auto& c, Scalar rho_or_zero, const Vec<Scalar, NG>* rho_g, const auto& y,
+                                const auto& lb, const auto& ub) {
     for (int sd = 0; sd < 2; ++sd) {
       for (int i = 0; i < c.lam[sd].size(); ++i) {
         const Scalar rh = rho_g != nullptr ? (*rho_g)(i) : rho_or_zero;
         const Scalar e = abs(c.lam_new[sd](i) - c.lam[sd](i)) / rh;
-        const Scalar m = e * std::max(Scalar(1), ratio * c.lam_new[sd](i));
+        const Scalar w = std::max(Scalar(1), ratio * c.lam_new[sd](i));
+        Scalar m = e * w;
+        if (m > tol) {
+          const Scalar floor = kUlps * (abs(y(i)) + abs(sd == 0 ? lb(i) : ub(i)));
+          m = (e > floor ? e - floor : Scalar(0)) * w;
+        }
         res = finite(m) ? std::max(res, m) : std::numeric_limits<Scalar>::quiet_NaN();
         if (!finite(res)) return;
       }
@@ -76,12 +88,33 @@ inline Scalar ActiveSetQp<Scalar, NX, NU, NG>::update_multipliers() noexcept {
   for (int k = 0; k <= n_; ++k) {
     Stage& s = st(k);
     if (!s.has_alm) continue;
-    upd(s.cu, opt_.alm_rho, nullptr);
-    upd(s.cx, opt_.alm_rho, nullptr);
-    upd(s.cg, Scalar(0), &s.rho_g);
+    const auto& d = (*qp_)[k];
+    const auto& r = rk_[k];
+    upd(s.cu, opt_.alm_rho, nullptr, r.u, d.u_lb, d.u_ub);
+    upd(s.cx, opt_.alm_rho, nullptr, r.x, d.x_lb, d.x_ub);
+    upd(s.cg, Scalar(0), &s.rho_g, s.row, d.g_lb, d.g_ub);
     if (!finite(res)) return res;
   }
   return res;
+}
+
+// The stationarity residual of the last refine() sweep (in lin_u, lin_x) against its rounding
+// floor, component by component (rounding_floor.hpp): the largest excess.
+template <typename Scalar, int NX, int NU, int NG>
+inline Scalar ActiveSetQp<Scalar, NX, NU, NG>::stationarity_excess() const noexcept {
+  const Problem& qp = *qp_;
+  Scalar excess = -std::numeric_limits<Scalar>::infinity();
+  for (int k = 0; k <= n_; ++k) {
+    const Stage& s = st(k);
+    const auto& r = rk_[k];
+    const Vec<Scalar, NU> lu = s.cu.lam_new[0].cwiseAbs() + s.cu.lam_new[1].cwiseAbs();
+    const VecX lx = s.cx.lam_new[0].cwiseAbs() + s.cx.lam_new[1].cwiseAbs();
+    const Vec<Scalar, NG> lg = s.cg.lam_new[0].cwiseAbs() + s.cg.lam_new[1].cwiseAbs();
+    const VecX& pi_prev = k > 0 ? rk_[k - 1].pi : r.pi;
+    excess = std::max(excess, gust::mpc::stationarity_excess(qp[k], k < n_, k > 0, r.x, r.u, pi_prev, r.pi, lu, lx,
+                                                             lg, r.lin_u, r.lin_x));
+  }
+  return excess;
 }
 
 // Iterative refinement of the final Newton point. The held sides carry the penalty weight
@@ -135,7 +168,16 @@ inline bool ActiveSetQp<Scalar, NX, NU, NG>::refine(QpStats<Scalar>& stats) noex
     stats.res_stat = res;
     if (!finite(res)) return false;
     if (res <= opt_.tol_stat) return true;
-    if (it >= opt_.max_refinement) return false;
+    // Out of corrections: a residual at the rounding floor of its own terms is as stationary
+    // as the precision allows (rounding_floor.hpp; in float, with large multipliers).
+    if (it >= opt_.max_refinement) {
+      const Scalar excess = stationarity_excess();
+#ifdef GUST_QP_DEBUG
+      std::printf("AS refinement: stationarity %.3e, above its rounding floor by %.3e\n", double(res),
+                  double(excess));
+#endif
+      return excess <= opt_.tol_stat;
+    }
     ++stats.refinements;
     for (int k = 0; k <= n_; ++k) {
       Stage& s = st(k);

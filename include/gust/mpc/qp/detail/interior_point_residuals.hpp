@@ -120,4 +120,37 @@ inline auto InteriorPointQp<Scalar, NX, NU, NG>::residuals() noexcept -> Residua
   return r;
 }
 
+// The stationarity residuals of the last residuals() call (rd_u, rd_x, rd_s) against their
+// rounding floors, component by component: the largest excess (rounding_floor.hpp).
+template <typename Scalar, int NX, int NU, int NG>
+inline Scalar InteriorPointQp<Scalar, NX, NU, NG>::stationarity_excess() const noexcept {
+  using std::abs;
+  const Problem& qp = *qp_;
+  constexpr Scalar kUlps = stationarity_floor<Scalar, NX, NU, NG>(Scalar(1));
+  Scalar excess = -std::numeric_limits<Scalar>::infinity();
+  for (int k = 0; k <= n_; ++k) {
+    const Stage& s = st(k);
+    const auto& d = qp[k];
+    const Vec<Scalar, NU> lu = s.lam[0].template segment<NU>(kU).cwiseAbs() +
+                               s.lam[1].template segment<NU>(kU).cwiseAbs() + s.nu_u.cwiseAbs();
+    const VecX lx = s.lam[0].template segment<NX>(kX).cwiseAbs() + s.lam[1].template segment<NX>(kX).cwiseAbs() +
+                    s.nu_x.cwiseAbs();
+    Vec<Scalar, NG> lg;
+    if constexpr (NG > 0) {
+      lg = s.lam[0].template segment<NG>(kG).cwiseAbs() + s.lam[1].template segment<NG>(kG).cwiseAbs() +
+           s.nu_g.cwiseAbs();
+      for (int sd = 0; sd < 2; ++sd)
+        for (int j = 0; j < NG; ++j) {
+          const Scalar Z = sd == 0 ? d.Z_lb(j) : d.Z_ub(j), z = sd == 0 ? d.z_lb(j) : d.z_ub(j);
+          const Scalar t = abs(Z * s.s[sd](j)) + abs(z) + abs(s.lam[sd](kG + j)) + abs(s.lam[sd](kS + j));
+          excess = std::max(excess, abs(s.rd_s[sd](j)) - kUlps * t);
+        }
+    }
+    const VecX& pi_prev = k > 0 ? st(k - 1).pi : s.pi;
+    excess = std::max(excess, gust::mpc::stationarity_excess(d, k < n_, k > 0, s.x, s.u, pi_prev, s.pi, lu, lx, lg,
+                                                             s.rd_u, s.rd_x));
+  }
+  return excess;
+}
+
 }  // namespace gust::mpc
