@@ -13,8 +13,8 @@
 //   - the estimator's clock jumping +1000 s (a wrapper adds the offset to its timestamps);
 //   - the battery sagging to cut-off (a nearly empty, 20 mAh pack: minutes of discharge in s);
 //   - the estimator given a 20 % heavier mass than the vehicle's;
-//   - the MPC's QP failing on purpose (MpcController::set_sqp_options with an unreachable
-//     QP tolerance for 2.3 s).
+//   - the MPC's QP failing on purpose (MpcController::set_sqp_options with a QP that cannot
+//     finish, for 2.3 s).
 // The soak ([.soak], CTest label "soak", outside the default run): one simulated hour of random
 // gusts and random waypoints with EKF + MPC and with EKF + PID; checks no NaN, the filter
 // covariance finite, symmetric and positive definite with a bounded trace, and the per-call
@@ -434,8 +434,11 @@ TEST_CASE("fault: an estimator given a 20 percent heavier mass - its force estim
   CHECK(max_error(r, 1.0) < 0.02);
 }
 
-/// The MPC, with an unreachable QP tolerance (1e-300, no interior-point fallback) between t0
-/// and t1: every QP in that window stops at its refinement limit, so every call fails.
+/// The MPC between t0 and t1 with a QP that cannot finish: the interior point method alone,
+/// one iteration, no polish, complementarity to 1e-300. An interior point keeps every
+/// multiplier and constraint slack strictly positive, so its complementarity is never that
+/// small and every call fails. (An unreachable stationarity tolerance no longer does it: a
+/// residual at the rounding floor of its terms is accepted, mpc/qp/rounding_floor.hpp.)
 class QpSabotage final : public gust::PositionController<double> {
  public:
   struct Call {
@@ -446,8 +449,10 @@ class QpSabotage final : public gust::PositionController<double> {
   };
   QpSabotage(gust::mpc::MpcController<double>& mpc, double t0, double t1)
       : mpc_(mpc), t0_(t0), t1_(t1), good_(mpc.config().sqp), bad_(good_) {
-    bad_.qp.tol_stat = 1e-300;
-    bad_.qp.fallback_to_ipm = false;
+    bad_.qp.algorithm = gust::mpc::QpAlgorithm::kInteriorPoint;
+    bad_.qp.max_iter_ipm = 1;
+    bad_.qp.polish = false;
+    bad_.qp.tol_comp = 1e-300;
     calls.reserve(4096);
   }
   Status compute(const gust::ControllerInput<double>& in, gust::AttitudeThrustSetpoint<double>* out) noexcept override {
