@@ -151,7 +151,7 @@ awk '
            id == 20 ? "rti_soft" : id == 21 ? "rti_soft_setup" : id == 22 ? "rti_soft_prepare" : id == 23 ? "rti_soft_feedback" : "id" id
     printf "   %-18s %6d %11.1f %10d %10d %10d %10d\n", name, v["calls"], v["mean"] - o, v["median"] - o, v["p99"] - o, v["min"] - o, v["max"] - o
   }' "$out/all.insn" "$out/mpc.insn" | { printf "   %-18s %6s %11s %10s %10s %10s %10s\n" call calls mean median p99 min max; cat; }
-echo "   MPC (float, default options; the whole-call ids are a second pass of the same calls):"
+echo "   MPC (float, default options without the QP's interior point fallback; the whole-call ids are a second pass of the same calls):"
 awk '$1 == "gust-m7" && ($2 ~ /^(bad|worst_status|soft_active)_/) { printf "     %s %s\n", $2, $3 }' "$out/mpc.out"
 
 echo
@@ -237,6 +237,12 @@ printf "   %-36s %10s vs %8s  %s\n" "EKF static RAM of the image [B]" $((r - bas
 printf "   %-36s %10s vs %8s  %s\n" "EKF worst stack, initialize [B]" "$st" 2048 "$(verdict "$st" 2048)"
 printf "   %-36s %10s vs %8s  %s\n" "EKF worst stack, steps only [B]" "$ss" 2048 "$(verdict "$ss" 2048)"
 printf "   %-36s %10s vs %8s  %s\n" "PID instructions per call" "$pid" 1500 "$(verdict "$pid" 1500)"
+mpcv() { awk -v k="$1" '$1 == "gust-m7" && $2 == k { print $3; exit }' "$out/mpc.out"; }
+for m in "MpcController:mpc_controller:mpc_controller" "RTI solver, plain:sqp_plain:rti_plain" "RTI solver, soft:sqp_soft:rti_soft"; do
+  IFS=: read -r label so_key ar_key <<<"$m"
+  ram=$(( $(mpcv "sizeof_$so_key") + $(mpcv "arena_$ar_key") ))
+  printf "   %-36s %10s vs %8s  %s\n" "MPC RAM, $label [B]" "$ram" 65536 "$(verdict "$ram" 65536)"
+done
 
 if [ -n "$prof" ]; then
   id=$(case $prof in ekf) echo 1 ;; ukf) echo 2 ;; pid) echo 5 ;; *) echo "" ;; esac)

@@ -362,3 +362,21 @@ TEST_CASE("mpc config: validation names the bad field", "[mpc][config]") {
   cfg.dare_max_iter = 1;
   check_invalid_solver(Solver(cfg), Solver::validate(cfg), "dare_max_iter");
 }
+
+TEST_CASE("sqp: built without the QP's interior point, options that need it are refused", "[mpc]") {
+  gust::mpc::MpcConfig<double> cfg = gust::mpc::MpcConfig<double>::hummingbird();
+  gust::mpc::SqpOptions<double> lean;
+  lean.qp.fallback_to_ipm = false;
+  gust::mpc::SqpSolver<double> sqp(cfg, lean);
+  REQUIRE(sqp.configured());
+  gust::mpc::SqpOptions<double> with_ipm = lean;
+  with_ipm.qp.fallback_to_ipm = true;
+  with_ipm.max_iter = 7;
+  CHECK(sqp.set_options(with_ipm) == Status::kInvalidArgument);
+  CHECK(sqp.options().max_iter == lean.max_iter);  // nothing changed
+  CHECK_FALSE(sqp.options().qp.fallback_to_ipm);
+  gust::mpc::SqpOptions<double> retune = lean;
+  retune.max_iter = 7;
+  CHECK(sqp.set_options(retune) == Status::kOk);
+  CHECK(sqp.options().max_iter == 7);
+}

@@ -140,6 +140,55 @@ TEST_CASE("QP: workspace grows linearly in N", "[qp]") {
   CHECK(b10 - 10.0 * per_stage < 0.5 * b10);  // the constant part is not dominant
 }
 
+TEST_CASE("QP: an active-set solver without fallback leaves the interior point unallocated", "[qp]") {
+  const int N = 20;
+  using Solver = gust::mpc::OcpQpSolver<double, 9, 3, 2>;
+  Options lean;
+  lean.fallback_to_ipm = false;
+  Solver full(gust::mpc::QpDims<9, 3, 2>{N}), small(gust::mpc::QpDims<9, 3, 2>{N}, lean);
+  std::printf("QP workspace at N = %d: %zu B with the interior point fallback, %zu B without\n", N,
+              full.workspace_bytes(), small.workspace_bytes());
+  CHECK(full.has_interior_point());
+  CHECK_FALSE(small.has_interior_point());
+  CHECK(static_cast<double>(small.workspace_bytes()) < 0.6 * static_cast<double>(full.workspace_bytes()));
+  // Options that could run the interior point method are refused, and nothing changes.
+  Options ipm = lean;
+  ipm.fallback_to_ipm = true;
+  CHECK(small.set_options(ipm) == Status::kInvalidArgument);
+  ipm = lean;
+  ipm.algorithm = QpAlgorithm::kInteriorPoint;
+  CHECK(small.set_options(ipm) == Status::kInvalidArgument);
+  CHECK_FALSE(small.options().fallback_to_ipm);
+  CHECK(small.options().algorithm == QpAlgorithm::kActiveSet);
+  Options tighter = lean;
+  tighter.tol_stat = 1e-9;
+  CHECK(small.set_options(tighter) == Status::kOk);
+  CHECK(small.set_options(lean) == Status::kOk);
+  // Where the active set converges, both solve the same QPs to the same point, warm-started
+  // along the hover loop; and the lean one allocates nothing either.
+  qp_test::HoverQp<2> model;
+  gust::mpc::OcpQp<double, 9, 3, 2> qp(N);
+  gust::mpc::OcpQpSolution<double, 9, 3, 2> a(N), b(N);
+  qp_test::Vec9 x = qp_test::Vec9::Zero();
+  x(1) = 0.8;
+  std::size_t allocations = 0;
+  for (int i = 0; i < 20; ++i) {
+    model.fill(qp, 0.1 * i);
+    const Status sa = full.solve(qp, x, a);
+    gust_test::AllocationGuard guard;
+    const Status sb = small.solve(qp, x, b);
+    allocations += guard.count();
+    REQUIRE(sa == Status::kOk);
+    REQUIRE_FALSE(a.stats.fallback);
+    CHECK(sb == Status::kOk);
+    CHECK((a.u[0] - b.u[0]).cwiseAbs().maxCoeff() == 0.0);
+    x = model.step(x, a.u[0], 0.1 * i);
+    full.shift_warm_start();
+    small.shift_warm_start();
+  }
+  CHECK(allocations == 0);
+}
+
 TEST_CASE("QP: the interior point fallback solves cold soft-constrained problems", "[qp]") {
   // An active-set limit of one working set forces the fallback on every call.
   const int N = 20;

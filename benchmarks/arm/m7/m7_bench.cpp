@@ -254,10 +254,20 @@ alignas(gust::mpc::SqpSolver<float, 2>) unsigned char g_sqp2_buf[sizeof(gust::mp
 alignas(gust::mpc::OcpData<float, 0>) unsigned char g_data0_buf[sizeof(gust::mpc::OcpData<float, 0>)];
 alignas(gust::mpc::OcpData<float, 2>) unsigned char g_data2_buf[sizeof(gust::mpc::OcpData<float, 2>)];
 
+// The microcontroller configuration: the SQP's defaults without the QP's interior point
+// fallback, so that the solver does not allocate the interior point's workspace (about half
+// its memory). The SQP's own fallbacks (the shifted plan, then hover) still cover a failed QP.
+gust::mpc::SqpOptions<float> m7_sqp_options() {
+  gust::mpc::SqpOptions<float> o;
+  o.qp.fallback_to_ipm = false;
+  return o;
+}
+
 // gust_bench_mpc's synthetic_landing, in float: the RTI controller in closed loop on its model.
 void run_mpc_controller() {
   const std::size_t a0 = m7::arena_used();
   gust::mpc::MpcControllerConfig<float> cfg;
+  cfg.sqp = m7_sqp_options();
   auto* mpc = new (g_ctrl_buf) gust::mpc::MpcController<float>(cfg);
   out_size("sizeof_mpc_controller", sizeof(gust::mpc::MpcController<float>));
   out_size("arena_mpc_controller", m7::arena_used() - a0);
@@ -368,7 +378,7 @@ void run_rti(unsigned char* sqp_buf, unsigned char* data_buf, unsigned id_total,
   MpcConfig<float> cfg = MpcConfig<float>::hummingbird();
   cfg.soft.enabled = NG > 0;
   const std::size_t a0 = m7::arena_used();
-  auto* sqp = new (sqp_buf) gust::mpc::SqpSolver<float, NG>(cfg, gust::mpc::SqpOptions<float>{});
+  auto* sqp = new (sqp_buf) gust::mpc::SqpSolver<float, NG>(cfg, m7_sqp_options());
   auto* data = new (data_buf) gust::mpc::OcpData<float, NG>(cfg.N);
   char key[40];
   int n = 0;

@@ -99,13 +99,15 @@ class SqpSolver {
   /// Multipliers of the last accepted iterate (dynamics π, bounds, rows; QP conventions).
   const QpSol& multipliers() const noexcept { return mult_; }
 
-  /// Replaces the options (kInvalidArgument, options unchanged, when they do not validate;
-  /// kInvalidConfig, nothing changed, on a solver that is not configured).
+  /// Replaces the options (kInvalidArgument, options unchanged, when they do not validate or
+  /// need the QP's interior point method on a solver built without it; kInvalidConfig,
+  /// nothing changed, on a solver that is not configured).
   Status set_options(const Options& opt) noexcept {
     if (!configured()) return Status::kInvalidConfig;
     if (!opt.validate().ok()) return Status::kInvalidArgument;
-    opt_ = opt;
-    return qp_solver_.set_options(opt_.qp_for_mode());
+    const Status s = qp_solver_.set_options(opt.qp_for_mode());
+    if (s == Status::kOk) opt_ = opt;
+    return s;
   }
 
   /// Forgets the warm start and the fallback plan.

@@ -43,7 +43,9 @@ struct QpOptions {
   /// shift it with OcpQpSolver::shift_warm_start() or replace it with set_warm_start().
   /// Interior point: start from the solution passed to set_warm_start(), if any.
   bool warm_start = true;
-  /// Active set: run the interior point method when the active-set iteration fails.
+  /// Active set: run the interior point method when the active-set iteration fails. Off at
+  /// construction (with the active-set algorithm), the solver does not allocate the interior
+  /// point's workspace, about half its memory, and refuses later options that need it.
   bool fallback_to_ipm = true;
   /// Interior point: polish the converged solution with the active-set method (exact
   /// solution of the identified working set; kept only when it satisfies the tolerances).

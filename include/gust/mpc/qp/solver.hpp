@@ -45,16 +45,27 @@ class OcpQpSolver {
   using VecX = Vec<Scalar, NX>;
 
   /// Never throws; see validate() for what makes the arguments invalid. An invalid solver is
-  /// sized for N = 1, its algorithms get the default options, and it runs nothing.
+  /// sized for N = 1, its algorithms get the default options, and it runs nothing. The interior
+  /// point's workspace (and its polish) is allocated only when `options` can run it
+  /// (uses_interior_point()): an active-set solver without fallback takes about half the memory,
+  /// which is what fits a microcontroller's RAM.
   explicit OcpQpSolver(const Dims& dims, const Options& options = Options{}) noexcept
       : dims_(dims),
         configured_(validate(dims, options).ok()),
         n_(configured_ ? dims.N : 1),
+        with_ipm_(!configured_ || uses_interior_point(options)),
         opt_(options),
         as_(n_, configured_ ? options : Options{}),
-        ipm_(n_, configured_ ? options : Options{}),
+        ipm_(with_ipm_ ? n_ : 1, configured_ ? options : Options{}),
         guess_(n_),
-        polish_(n_) {}
+        polish_(with_ipm_ ? n_ : 1) {}
+
+  /// True when `options` may run the interior point method (as the algorithm or the fallback).
+  static bool uses_interior_point(const Options& options) noexcept {
+    return options.algorithm == QpAlgorithm::kInteriorPoint || options.fallback_to_ipm;
+  }
+  /// The interior point's workspace was allocated at construction.
+  bool has_interior_point() const noexcept { return with_ipm_; }
 
   /// The checks of the constructor's arguments: the dims, then the options.
   static Validation validate(const Dims& dims, const Options& options) noexcept {
@@ -69,11 +80,13 @@ class OcpQpSolver {
   int horizon() const noexcept { return n_; }
   const Options& options() const noexcept { return opt_; }
 
-  /// Replaces the options; kInvalidArgument (options unchanged) when they do not validate,
-  /// kInvalidConfig (nothing changed) on a solver that is not configured.
+  /// Replaces the options; kInvalidArgument (options unchanged) when they do not validate or
+  /// need the interior point method on a solver built without it, kInvalidConfig (nothing
+  /// changed) on a solver that is not configured.
   Status set_options(const Options& options) noexcept {
     if (!configured_) return Status::kInvalidConfig;
     if (!options.validate().ok()) return Status::kInvalidArgument;
+    if (uses_interior_point(options) && !with_ipm_) return Status::kInvalidArgument;
     opt_ = options;
     as_.set_options(opt_);
     ipm_.set_options(opt_);
@@ -325,6 +338,7 @@ class OcpQpSolver {
   Dims dims_;  // as given
   bool configured_;
   int n_;
+  bool with_ipm_;  // the interior point's workspace is sized for n_
   Options opt_;  // as given (the algorithms hold the defaults when not configured)
   ActiveSetQp<Scalar, NX, NU, NG> as_;
   InteriorPointQp<Scalar, NX, NU, NG> ipm_;
