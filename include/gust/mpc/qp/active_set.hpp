@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "gust/core/status.hpp"
+#include "gust/core/types.hpp"
 #include "gust/mpc/qp/detail/al_penalty.hpp"
 #include "gust/mpc/qp/detail/breakpoint_line_search.hpp"
 #include "gust/mpc/qp/detail/stage_vector.hpp"
@@ -229,10 +230,15 @@ class ActiveSetQp {
     stats.iterations = newton + 1;
     if (!refine(stats)) return fail(sol, finite(stats.res_stat) ? Status::kMaxIter : Status::kQpFailure);
     // A finite stationarity residual (refine) involves every x_k (k >= 1), u_k, pi_k and
-    // multiplier, so the full finiteness pass is only needed without it. The slacks are not in
-    // the residual: a finite row far outside a soft bound can still overflow its slack
-    // (fuzz_qp: a row bound of 1.8e308 with a zero penalty), so they are checked here.
-    if (opt_.max_refinement >= 0 && slack_overflow_) return fail(sol, Status::kQpFailure);
+    // multiplier, so the full finiteness pass is only needed without it. Not in the residual,
+    // so checked here: the slacks (a finite row far outside a soft bound can still overflow its
+    // slack; fuzz_qp: a row bound of 1.8e308 with a zero penalty) and the state-bound
+    // multipliers of stage 0 (x_0 is a parameter: it has no stationarity row). x_0 itself is
+    // the caller's finite x0. So a kOk with refinement certifies a finite solution, and the
+    // solver does not scan it again.
+    if (opt_.max_refinement >= 0 &&
+        (slack_overflow_ || !gust::all_finite(st(0).cx.lam_new[0]) || !gust::all_finite(st(0).cx.lam_new[1])))
+      return fail(sol, Status::kQpFailure);
     fill_solution(sol);
     if (opt_.max_refinement < 0 && !sol.all_finite()) return fail(sol, Status::kQpFailure);
     return finish(sol, Status::kOk);

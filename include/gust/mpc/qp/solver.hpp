@@ -182,10 +182,11 @@ class OcpQpSolver {
     } else {
       status = interior_point(qp, x0, sol);
     }
-    // The active-set method's kOk, confirmed by the residual check below, implies a finite
-    // solution; without that check the solution is checked here (fuzz_qp: a kOk whose states
-    // were not finite, residual check off).
-    const bool known_finite = status == Status::kOk && !sol.stats.fallback && opt_.compute_residuals &&
+    // The active-set method's kOk with its refinement certifies a finite solution (its finite
+    // stationarity residual plus the checks of what the residual does not involve, in
+    // ActiveSetQp::solve); any other point is checked here. (fuzz_qp once found a kOk with
+    // non-finite slacks, residual check off: the slacks are among those checks now.)
+    const bool known_finite = status == Status::kOk && !sol.stats.fallback &&
                               opt_.algorithm == QpAlgorithm::kActiveSet && opt_.max_refinement >= 0;
     if (!known_finite && !sol.all_finite()) {
       sol.set_zero();
