@@ -67,9 +67,13 @@ Quat<typename Derived::Scalar> quaternion_exp(const Eigen::MatrixBase<Derived>& 
   using S = typename Derived::Scalar;
   const S theta_sq = rotvec.squaredNorm();
   S w, k;  // q = [cos(θ/2), sin(θ/2)/θ · v]
-  if (theta_sq < detail::small_angle_sq<S>()) {
-    w = S(1) - theta_sq / S(8);
-    k = S(0.5) - theta_sq / S(48);
+  if (theta_sq < S(1e-2)) {
+    // |θ| < 0.1, the range of a filter's per-step rotation |ω dt|: the Taylor series of
+    // cos(h) and sin(h)/(2h) in h² = θ²/4 up to h⁸ are exact to rounding there (the first
+    // terms left out are below 3e-20 relative), and cheaper than libm's sin and cos.
+    const S h2 = theta_sq / S(4);
+    w = S(1) + h2 * (S(-1) / S(2) + h2 * (S(1) / S(24) + h2 * (S(-1) / S(720) + h2 * (S(1) / S(40320)))));
+    k = S(0.5) * (S(1) + h2 * (S(-1) / S(6) + h2 * (S(1) / S(120) + h2 * (S(-1) / S(5040) + h2 * (S(1) / S(362880))))));
   } else {
     const S theta = std::sqrt(theta_sq);
     w = std::cos(theta / S(2));
