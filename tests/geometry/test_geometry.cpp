@@ -4,7 +4,9 @@
 // near identity (1e-8) and at random points.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "gust/geometry.hpp"
@@ -157,6 +159,30 @@ TEMPLATE_TEST_CASE("exp/log round trips", "[geometry]", float, double) {
     const gust::Vec3<T> v = (angle * rng.unit_vector()).cast<T>();
     REQUIRE(rel_error(gust::quaternion_log(gust::quaternion_exp(v)), v) < 10 * tol<T>());
   }
+}
+
+// quaternion_exp's series branch (|θ| < 0.1) against the closed form computed in long double,
+// on both sides of the branch point and down to tiny angles: within 3 ulp of the scalar type.
+TEMPLATE_TEST_CASE("quaternion_exp's small-angle series is exact to rounding", "[geometry]", float, double) {
+  using T = TestType;
+  Rng rng(11);
+  const long double eps = std::numeric_limits<T>::epsilon();
+  long double worst = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double angle = i < 10000 ? 0.1 * std::pow(10.0, -8.0 * rng.uniform(0, 1)) : rng.uniform(0.09, 0.11);
+    const gust::Vec3<T> v = (angle * rng.unit_vector()).cast<T>();
+    const gust::Quat<T> q = gust::quaternion_exp(v);
+    const long double vx = v(0), vy = v(1), vz = v(2);
+    const long double th = std::sqrt(vx * vx + vy * vy + vz * vz);
+    const long double w = std::cos(th / 2), k = th > 0 ? std::sin(th / 2) / th : 0.5L;
+    worst = std::max(worst, std::fabs(static_cast<long double>(q.w()) - w));
+    const long double comps[3] = {vx, vy, vz};
+    const T qv[3] = {q.x(), q.y(), q.z()};
+    for (int j = 0; j < 3; ++j)
+      if (comps[j] != 0) worst = std::max(worst, std::fabs(static_cast<long double>(qv[j]) / (k * comps[j]) - 1));
+  }
+  INFO("worst error " << static_cast<double>(worst / eps) << " ulp");
+  CHECK(worst <= 3 * eps);  // in double, a series without its h⁸ term is 4.4 ulp off at the branch point
 }
 
 TEMPLATE_TEST_CASE("MRP <-> quaternion with shadow-set switching", "[geometry]", float, double) {
