@@ -19,7 +19,6 @@ class KktEvaluator {
  public:
   using Problem = OcpQp<Scalar, NX, NU, NG>;
   using Solution = OcpQpSolution<Scalar, NX, NU, NG>;
-  static constexpr Scalar kUlps = stationarity_floor<Scalar, NX, NU, NG>(Scalar(1));
 
   /// Fills sol.stats.res_{stat,eq,ineq,dual,comp}, res_stat_excess and objective. Given the
   /// tolerances `tol`, a residual above its tolerance is measured beyond its rounding floor
@@ -161,8 +160,7 @@ class KktEvaluator {
   static Scalar beyond(Scalar r, Scalar t1, Scalar t2, Scalar t3, Scalar tol) noexcept {
     using std::abs;
     if (!(r > tol)) return r;
-    const Scalar f = kUlps * (abs(t1) + abs(t2) + abs(t3));
-    return r > f ? r - f : Scalar(0);
+    return beyond_rounding_floor<Scalar, NX, NU, NG>(r, abs(t1) + abs(t2) + abs(t3));
   }
   // |lam * c| for a constraint slack c = t1 - t2 (- t3); above `tol`, only the part of c beyond
   // the rounding floor of its terms counts: a bound held to within rounding is held.

@@ -29,6 +29,14 @@ constexpr Scalar stationarity_floor(Scalar scale) noexcept {
   return Scalar(kStationarityFloorUlps<NX, NU, NG>) * std::numeric_limits<Scalar>::epsilon() * scale;
 }
 
+/// The part of a nonnegative residual r beyond the rounding floor of terms of total magnitude
+/// `terms` (0 when within it; NaN stays NaN).
+template <typename Scalar, int NX, int NU, int NG>
+Scalar beyond_rounding_floor(Scalar r, Scalar terms) noexcept {
+  const Scalar f = stationarity_floor<Scalar, NX, NU, NG>(terms);
+  return r > f ? r - f : (r == r ? Scalar(0) : r);
+}
+
 /// Stage k's stationarity residuals (conventions in solution.hpp) g_u (when has_u) and g_x
 /// (when has_x, k >= 1) against their rounding floors, component by component: the largest
 /// |g_i| - floor_i. The caller accepts the point when this is within tol_stat.

@@ -61,7 +61,6 @@ inline Scalar ActiveSetQp<Scalar, NX, NU, NG>::update_multipliers() noexcept {
   using std::abs;
   Scalar res(0);
   const Scalar ratio = opt_.tol_ineq / opt_.tol_comp;
-  constexpr Scalar kUlps = stationarity_floor<Scalar, NX, NU, NG>(Scalar(1));
   // e is a held side's constraint residual |bound - y|; the part of it within the rounding
   // floor of y and the bound (rounding_floor.hpp) is not a violation: in float a bound of 10
   // is only resolved to 1e-6, which a multiplier of 1e3 would turn into a complementarity
@@ -75,10 +74,7 @@ inline Scalar ActiveSetQp<Scalar, NX, NU, NG>::update_multipliers() noexcept {
         const Scalar e = abs(c.lam_new[sd](i) - c.lam[sd](i)) / rh;
         const Scalar w = std::max(Scalar(1), ratio * c.lam_new[sd](i));
         Scalar m = e * w;
-        if (m > tol) {
-          const Scalar floor = kUlps * (abs(y(i)) + abs(sd == 0 ? lb(i) : ub(i)));
-          m = (e > floor ? e - floor : Scalar(0)) * w;
-        }
+        if (m > tol) m = beyond_rounding_floor<Scalar, NX, NU, NG>(e, abs(y(i)) + abs(sd == 0 ? lb(i) : ub(i))) * w;
         res = finite(m) ? std::max(res, m) : std::numeric_limits<Scalar>::quiet_NaN();
         if (!finite(res)) return;
       }
