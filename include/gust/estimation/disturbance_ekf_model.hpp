@@ -1,11 +1,16 @@
 // Process model of the paper's disturbance EKF (§III-A), a model for gust::Ekf: state
 // x = [p v φ θ ψ w f_ext η_ext,B] (18), or with GyroBias also b_g (21; w = ω_B + b_g), input
 // u = [T̂ η̂_prop], the rigid-body dynamics of §II-A with Euler angles (gust/model/rigid_body.hpp)
-// discretised by forward Euler, x_{k+1} = x_k + dt·f(x_k, u_k), with f_ext, η_ext (and b_g)
-// Gaussian random walks; analytic Jacobians; Q = diag(σ²)·dt.
+// discretised by forward Euler, x_{k+1} = x_k + dt·f(x_k, u_k), except for the position, which
+// takes the second-order term of its Taylor series, p_{k+1} = p_k + dt v_k + ½dt² v̇_k (exact
+// for an acceleration held over the step, as the input is). Without it the position lags the
+// velocity by dt/2 in the model; fused at mocap accuracy, that lag reached the force estimate
+// (docs/estimation.md §6). f_ext, η_ext (and b_g) are Gaussian random walks; analytic
+// Jacobians; Q = diag(σ²)·dt.
 // The prediction computes F P Fᵀ by 3×3 blocks (A has 9 non-zero blocks out of 36, 11 with the
-// bias): with F = I + G, G = dt·A, F P Fᵀ = P + Z + Zᵀ + G Z with Z = P Gᵀ, where Z has non-zero
-// columns only for [p v e w] and G Z only the 12×12 block of those rows and columns.
+// bias): with F = I + G, G = dt·A plus the position rows' ½dt·G_v·, F P Fᵀ = P + Z + Zᵀ + G Z
+// with Z = P Gᵀ, where Z has non-zero columns only for [p v e w] and G Z only the 12×12 block
+// of those rows and columns.
 #pragma once
 
 #include <cmath>
@@ -73,8 +78,13 @@ struct DisturbanceEkfModel {
     return dx;
   }
 
-  /// Forward Euler: x + dt·f(x, u).
-  State transition(const State& x, const Input& u, Scalar dt) const { return x + dt * derivative(x, u); }
+  /// Forward Euler, x + dt·f(x, u), plus ½dt² v̇ on the position (file comment).
+  State transition(const State& x, const Input& u, Scalar dt) const {
+    const State dx = derivative(x, u);
+    State xn = x + dt * dx;
+    seg(xn, dist_idx::pos) += (Scalar(0.5) * dt * dt) * seg(dx, dist_idx::vel);
+    return xn;
+  }
 
   /// A = ∂f/∂x and B = ∂f/∂u of the continuous dynamics (either pointer may be null).
   void continuous_jacobians(const State& x, const Input& u, Covariance* A, InputJacobian* B) const {
@@ -95,17 +105,18 @@ struct DisturbanceEkfModel {
     }
   }
 
-  /// F = ∂x_{k+1}/∂x_k = I + dt·A.
+  /// F = ∂x_{k+1}/∂x_k = I + dt·A, plus ½dt²·A_v· (the velocity rows of A) on the position rows.
   void transition_jacobian(const State& x, const Input& u, Scalar dt, Covariance& F) const {
     continuous_jacobians(x, u, &F, nullptr);
     F *= dt;
+    F.template middleRows<3>(dist_idx::pos.start) += (Scalar(0.5) * dt) * F.template middleRows<3>(dist_idx::vel.start);
     F.diagonal().array() += Scalar(1);
   }
 
   /// P_out = F P Fᵀ by blocks (gust::Ekf caps it and adds Q); only the lower triangle is formed
-  /// (all that gust::Ekf reads of P_out). Non-zero 3×3 blocks of G = dt·A: G_pv = dt I, G_ve,
-  /// G_vf = dt/m I, G_ee, G_ew, G_ww, G_wη = dt J⁻¹, and with the bias G_eb = −G_ew, G_wb = −G_ww
-  /// (rows f, η, b are zero). Z = P Gᵀ is built from contiguous columns of P.
+  /// (all that gust::Ekf reads of P_out). Non-zero 3×3 blocks of G = F − I: G_pv = dt I, G_pe =
+  /// ½dt G_ve, G_pf = ½dt G_vf, G_ve, G_vf = dt/m I, G_ee, G_ew, G_ww, G_wη = dt J⁻¹, and with the
+  /// bias G_eb = −G_ew, G_wb = −G_ww (rows f, η, b are zero). Z = P Gᵀ is built from contiguous columns of P.
   void predict_covariance(const State& x, const Input& u, Scalar dt, const Covariance& P,
                           Covariance& P_out) const {
     const auto J = body.euler_jacobian_blocks(rigid(x), u(dist_input_idx::thrust.start));
@@ -116,6 +127,7 @@ struct DisturbanceEkfModel {
     G[3] = dt * J.rate_rate;
     G[4] = dt * body.inertia_inverse();
     const Scalar g_vf = dt / body.mass();
+    const Scalar half_dt = Scalar(0.5) * dt;
     constexpr int N = kStateDim;
     constexpr int p = dist_idx::pos.start, v = dist_idx::vel.start, e = dist_idx::att.start,
                   w = dist_idx::rate.start, f = dist_idx::force.start, t = dist_idx::torque.start;
@@ -138,8 +150,8 @@ struct DisturbanceEkfModel {
       Scalar* Zw = Z.data() + (w + c) * N;
       const Mat3<Scalar>&G_ve = G[0], &G_ee = G[1], &G_ew = G[2], &G_ww = G[3], &G_wt = G[4];
       for (int r = 0; r < N; ++r) {
-        Zp[r] = dt * Pv[r];
         Zv[r] = g_vf * Pf[r] + ((G_ve(c, 0) * Pe[r] + G_ve(c, 1) * Pe[N + r]) + G_ve(c, 2) * Pe[2 * N + r]);
+        Zp[r] = dt * Pv[r] + half_dt * Zv[r];
         Ze[r] = ((G_ee(c, 0) * Pe[r] + G_ee(c, 1) * Pe[N + r]) + G_ee(c, 2) * Pe[2 * N + r]) +
                 ((G_ew(c, 0) * Pww[r] + G_ew(c, 1) * Pww[N + r]) + G_ew(c, 2) * Pww[2 * N + r]);
         Zw[r] = ((G_ww(c, 0) * Pww[r] + G_ww(c, 1) * Pww[N + r]) + G_ww(c, 2) * Pww[2 * N + r]) +
@@ -158,10 +170,9 @@ struct DisturbanceEkfModel {
       for (int b = j / 3; b < 4; ++b)
         for (int a = 0; a < 3; ++a) {
           Scalar s;
-          if (b == 0) {
-            s = dt * z[v + a];
-          } else if (b == 1) {
+          if (b <= 1) {
             s = ((G[0](a, 0) * z[e] + G[0](a, 1) * z[e + 1]) + G[0](a, 2) * z[e + 2]) + g_vf * z[f + a];
+            if (b == 0) s = dt * z[v + a] + half_dt * s;
           } else if (b == 2) {
             s = ((G[1](a, 0) * z[e] + G[1](a, 1) * z[e + 1]) + G[1](a, 2) * z[e + 2]) +
                 ((G[2](a, 0) * zw[0] + G[2](a, 1) * zw[1]) + G[2](a, 2) * zw[2]);

@@ -2,13 +2,14 @@
 // with the attitude as a unit quaternion, x = [p v q w f_ext η_ext,B] (19 stored numbers, 18
 // tangent dimensions; with GyroBias also b_g, 22 and 21; w = ω_B + b_g), the attitude tangent
 // being the MRP chart δ of gust/geometry/mrp.hpp (Crassidis & Markley 2003, Tagliabue et al.
-// 2017). Dynamics: the EKF's forward-Euler translation and rate dynamics
-// (RigidBody::quaternion_derivative) and the discrete quaternion propagation of Crassidis &
+// 2017). Dynamics: the EKF's discretisation of the translation and rate dynamics
+// (RigidBody::quaternion_derivative; forward Euler, with the position's ½dt² v̇ term, see
+// disturbance_ekf_model.hpp) and the discrete quaternion propagation of Crassidis &
 // Markley 2003, q_{k+1} = q_k ⊗ exp(ω_k dt) (integrate_body_rate), with ω = w − b_g.
 //
 // Structure used by gust::Ukf (exact, see ukf.hpp): only the attitude, the rates (and the bias)
 // enter the transition nonlinearly; p, v, f_ext, η_ext enter affinely with
-//   B: p ← p + dt v,  v ← v + dt/m f_ext,  w ← w + dt J⁻¹ η_ext,  f ← f,  η ← η,
+//   B: p ← p + dt v + ½dt²/m f_ext,  v ← v + dt/m f_ext,  w ← w + dt J⁻¹ η_ext,  f ← f,  η ← η,
 // so the prediction needs 13 (19) sigma-point propagations instead of 37 (43).
 #pragma once
 
@@ -110,7 +111,7 @@ struct DisturbanceUkfModel {
     w.eta_ext_B = seg(x, dist_ukf_idx::torque);
     const RigidBodyVector<Scalar> d = body.quaternion_derivative(s, w);
     State xn;
-    seg(xn, dist_ukf_idx::pos) = s.p_W + dt * seg(d, rb_quat_idx::pos);
+    seg(xn, dist_ukf_idx::pos) = s.p_W + dt * seg(d, rb_quat_idx::pos) + (Scalar(0.5) * dt * dt) * seg(d, rb_quat_idx::vel);
     seg(xn, dist_ukf_idx::vel) = s.v_W + dt * seg(d, rb_quat_idx::vel);
     seg(xn, dist_ukf_idx::quat) = integrate_body_rate(s.q_W_B, s.omega_B, dt).coeffs();
     seg(xn, dist_ukf_idx::rate) = seg(x, dist_ukf_idx::rate) + dt * seg(d, rb_quat_idx::rate);
@@ -155,9 +156,11 @@ struct DisturbanceUkfModel {
                                    Covariance& out) const {
     constexpr int cp = 0, cv = 3, cf = 6, ce = 9;  // blocks of C
     const Scalar dtm = dt / body.mass();
+    const Scalar half_dt_dtm = Scalar(0.5) * dt * dtm;  // p's ½dt² v̇ term: ½dt²/m on f_ext
     const Mat3<Scalar> G_we = dt * body.inertia_inverse();
     Mat<Scalar, kTangentDim, kLinearDim> G;  // B C, by row blocks of B
-    G.template middleRows<3>(dist_idx::pos.start) = C.template middleRows<3>(cp) + dt * C.template middleRows<3>(cv);
+    G.template middleRows<3>(dist_idx::pos.start) = C.template middleRows<3>(cp) + dt * C.template middleRows<3>(cv) +
+                                                     half_dt_dtm * C.template middleRows<3>(cf);
     G.template middleRows<3>(dist_idx::vel.start) = C.template middleRows<3>(cv) + dtm * C.template middleRows<3>(cf);
     G.template middleRows<3>(dist_idx::att.start).setZero();
     G.template middleRows<3>(dist_idx::rate.start).noalias() = G_we * C.template middleRows<3>(ce);
@@ -165,7 +168,8 @@ struct DisturbanceUkfModel {
     G.template middleRows<3>(dist_idx::torque.start) = C.template middleRows<3>(ce);
     if constexpr (GyroBias) G.template middleRows<3>(dist_idx::bias.start).setZero();
     // out = G Bᵀ, by column blocks of Bᵀ.
-    out.template middleCols<3>(dist_idx::pos.start) = G.template middleCols<3>(cp) + dt * G.template middleCols<3>(cv);
+    out.template middleCols<3>(dist_idx::pos.start) = G.template middleCols<3>(cp) + dt * G.template middleCols<3>(cv) +
+                                                      half_dt_dtm * G.template middleCols<3>(cf);
     out.template middleCols<3>(dist_idx::vel.start) = G.template middleCols<3>(cv) + dtm * G.template middleCols<3>(cf);
     out.template middleCols<3>(dist_idx::att.start).setZero();
     out.template middleCols<3>(dist_idx::rate.start).noalias() = G.template middleCols<3>(ce) * G_we.transpose();
