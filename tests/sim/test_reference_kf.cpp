@@ -28,8 +28,8 @@
 // per axis, on how many seeds the EKF's error was ≤ the reference's and the paired difference
 // of the per-seed RMS with its standard error, so a miss can be told from a tie within the seed
 // noise. The issue's bar as stated, RMS(gust) ≤ RMS(reference), is a CHECK_NOFAIL (printed when
-// missed: at GPS grade the 0.2 Hz sine's x axis, by ≈ 0.7 % of the reference's error, ≈ 3 SE;
-// at mocap grade it holds everywhere); the run fails when gust is worse beyond 2 SE of the
+// missed: at GPS grade the 0.2 Hz sine's x axis, by ≈ 0.03 % of the reference's error, ≈ 4 SE,
+// and ties within 1e-4 % of the weight; at mocap grade it holds everywhere); the run fails when gust is worse beyond 2 SE of the
 // paired noise by more than 2 % of the reference's error.
 #include <catch2/catch.hpp>
 
@@ -250,8 +250,8 @@ void compare_all(const char* grade, const StateSensorParams& sensor, const char*
                      << ": RMS force error [% of weight] EKF " << r.ekf(i) << ", UKF " << r.ukf(i) << ", reference "
                      << r.ref(i));
         // Issue 11's bar, "no worse on every axis", read strictly: reported, but not failing the
-        // run, because at GPS grade it is missed on the 0.2 Hz sine's x axis by ≈ 0.7 % of the
-        // reference's error (≈ 3 SE; see docs/estimation.md §6) and is a tie within the seed
+        // run, because at GPS grade it is missed on the 0.2 Hz sine's x axis by ≈ 0.03 % of the
+        // reference's error (≈ 4 SE; see docs/estimation.md §6) and is a tie within the seed
         // noise on other GPS axes.
         CHECK_NOFAIL(r.ekf(i) <= r.ref(i));
         CHECK_NOFAIL(r.ukf(i) <= r.ref(i));

@@ -10,6 +10,14 @@
 // Gauss–Markov error of variance σ² averages to σ² · 2τ/T, white noise of variance r to
 // r Δt / T: the presets use the white-equivalent σ_eff = σ · √(2τ/Δt) at 100 Hz for the
 // correlated part, which de-weights the GNSS position against the IMU-propagated velocity.
+//
+// The attitude is the opposite case. Its slow wander (≈ 1° over seconds for an IMU-only
+// attitude) is common to every user of that attitude: nothing the filter fuses can observe it
+// (a tilt error and a horizontal force are the same acceleration), so a larger σ does not
+// average it away. It only makes the filter dead-reckon the attitude from the rates between
+// weak corrections, and that lags the vehicle's tilt and leaks the force estimate's own lag into
+// the attitude. The GNSS presets therefore use the white part of the attitude error (0.2°), as
+// the mocap preset does (docs/estimation.md §6 has the comparison that set this).
 #pragma once
 
 #include <cmath>
@@ -63,13 +71,13 @@ DisturbanceFilterConfig<Scalar> disturbance_tuning(SensorGrade grade, Disturbanc
       base.torque_accel_density = Scalar(4);
       break;
     case SensorGrade::kRtkGpsIns:
-      set(white_equivalent_sigma(Scalar(0.01), Scalar(0.01), Scalar(10)), Scalar(0.03), Scalar(0.5) * deg,
+      set(white_equivalent_sigma(Scalar(0.01), Scalar(0.01), Scalar(10)), Scalar(0.03), Scalar(0.2) * deg,
           Scalar(0.01));
       base.force_accel_density = Scalar(0.4);
       base.torque_accel_density = Scalar(4);
       break;
     case SensorGrade::kGpsIns:
-      set(white_equivalent_sigma(Scalar(0.1), Scalar(0.3), Scalar(30)), Scalar(0.08), Scalar(1.0) * deg,
+      set(white_equivalent_sigma(Scalar(0.1), Scalar(0.3), Scalar(30)), Scalar(0.08), Scalar(0.2) * deg,
           Scalar(0.012));
       base.force_accel_density = Scalar(0.4);
       base.torque_accel_density = Scalar(4);
