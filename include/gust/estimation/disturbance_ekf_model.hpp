@@ -150,13 +150,20 @@ struct DisturbanceEkfModel {
       Scalar* Zw = Z.data() + (w + c) * N;
       const Mat3<Scalar>&G_ve = G[0], &G_ee = G[1], &G_ew = G[2], &G_ww = G[3], &G_wt = G[4];
       for (int r = 0; r < N; ++r) {
+        Zp[r] = dt * Pv[r];
         Zv[r] = g_vf * Pf[r] + ((G_ve(c, 0) * Pe[r] + G_ve(c, 1) * Pe[N + r]) + G_ve(c, 2) * Pe[2 * N + r]);
-        Zp[r] = dt * Pv[r] + half_dt * Zv[r];
         Ze[r] = ((G_ee(c, 0) * Pe[r] + G_ee(c, 1) * Pe[N + r]) + G_ee(c, 2) * Pe[2 * N + r]) +
                 ((G_ew(c, 0) * Pww[r] + G_ew(c, 1) * Pww[N + r]) + G_ew(c, 2) * Pww[2 * N + r]);
         Zw[r] = ((G_ww(c, 0) * Pww[r] + G_ww(c, 1) * Pww[N + r]) + G_ww(c, 2) * Pww[2 * N + r]) +
                 ((G_wt(c, 0) * Pt[r] + G_wt(c, 1) * Pt[N + r]) + G_wt(c, 2) * Pt[2 * N + r]);
       }
+    }
+    // Z's columns p with G's position rows beyond plain Euler, ½dt G_v· (the ½dt² v̇ term of the
+    // transition): Z_p += ½dt Z_v. A separate pass keeps the loop above as plain Euler's.
+    for (int c = 0; c < 3; ++c) {
+      Scalar* Zp = Z.data() + (p + c) * N;
+      const Scalar* Zv = Z.data() + (v + c) * N;
+      for (int r = 0; r < N; ++r) Zp[r] += half_dt * Zv[r];
     }
     // W = G Z on the rows [p v e w], lower triangle: W(:, j) = G Z(:, j) by 3-row blocks.
     Mat<Scalar, 12, 12> W;
@@ -170,9 +177,10 @@ struct DisturbanceEkfModel {
       for (int b = j / 3; b < 4; ++b)
         for (int a = 0; a < 3; ++a) {
           Scalar s;
-          if (b <= 1) {
+          if (b == 0) {
+            s = dt * z[v + a];
+          } else if (b == 1) {
             s = ((G[0](a, 0) * z[e] + G[0](a, 1) * z[e + 1]) + G[0](a, 2) * z[e + 2]) + g_vf * z[f + a];
-            if (b == 0) s = dt * z[v + a] + half_dt * s;
           } else if (b == 2) {
             s = ((G[1](a, 0) * z[e] + G[1](a, 1) * z[e + 1]) + G[1](a, 2) * z[e + 2]) +
                 ((G[2](a, 0) * zw[0] + G[2](a, 1) * zw[1]) + G[2](a, 2) * zw[2]);
@@ -183,6 +191,10 @@ struct DisturbanceEkfModel {
           W(3 * b + a, j) = s;
         }
     }
+    // G's position rows beyond plain Euler, ½dt G_v·: (G Z)_p += ½dt (G Z)_v (lower triangle:
+    // the columns p only).
+    for (int j = 0; j < 3; ++j)
+      for (int a = 0; a < 3; ++a) W(p + a, j) += half_dt * W(v + a, j);
     assemble_lower(P, Z, W, P_out);
   }
 
