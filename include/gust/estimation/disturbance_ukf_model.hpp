@@ -111,8 +111,9 @@ struct DisturbanceUkfModel {
     w.eta_ext_B = seg(x, dist_ukf_idx::torque);
     const RigidBodyVector<Scalar> d = body.quaternion_derivative(s, w);
     State xn;
-    seg(xn, dist_ukf_idx::pos) = s.p_W + dt * seg(d, rb_quat_idx::pos) + (Scalar(0.5) * dt * dt) * seg(d, rb_quat_idx::vel);
+    // p + dt v + ½dt² v̇ = p + ½dt (v + v⁺), with v⁺ = v + dt v̇ (ṗ = v).
     seg(xn, dist_ukf_idx::vel) = s.v_W + dt * seg(d, rb_quat_idx::vel);
+    seg(xn, dist_ukf_idx::pos) = s.p_W + (Scalar(0.5) * dt) * (s.v_W + seg(xn, dist_ukf_idx::vel));
     seg(xn, dist_ukf_idx::quat) = integrate_body_rate(s.q_W_B, s.omega_B, dt).coeffs();
     seg(xn, dist_ukf_idx::rate) = seg(x, dist_ukf_idx::rate) + dt * seg(d, rb_quat_idx::rate);
     seg(xn, dist_ukf_idx::force) = w.f_ext_W;
