@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <utility>
 #include <stdexcept>
 #include <string>
@@ -153,6 +154,19 @@ TEST_CASE("validation messages format numbers like printf %g without a heap", "[
     INFO("v = " << v);
     CHECK(m.first == m.second);
   }
+  // Random values over the whole double range, log-uniform: the formatting scales by exact
+  // powers of ten (no libm pow/log10), and must agree with printf everywhere but within an ulp
+  // of a decimal tie, which random values do not hit.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> exponent(-323.0, 308.0);
+  int differ = 0;
+  std::string first_difference;
+  for (int i = 0; i < 20000; ++i) {
+    const auto m = msg(std::pow(10.0, exponent(rng)));
+    if (m.first != m.second && differ++ == 0) first_difference = m.first + " vs printf " + m.second;
+  }
+  INFO(first_difference);
+  CHECK(differ == 0);
   gust::Validation inf;
   inf.finite("x", std::numeric_limits<double>::infinity());
   CHECK(inf.message() == "x must be finite (got inf)");

@@ -30,9 +30,25 @@ GUST_COLD inline std::size_t append(char* buf, std::size_t len, std::size_t cap,
   return len;
 }
 
+/// v · 10^k by exact powers of ten (10^0 … 10^22 are exact doubles): one rounding per factor
+/// of 10^22, and no libm. Every intermediate lies between v and the result, so nothing
+/// overflows when the result is moderate, as in append_number.
+GUST_COLD inline double scale_by_power_of_ten(double v, int k) noexcept {
+  constexpr double kPow[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                               1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  if (k >= 0) {
+    for (; k > 22; k -= 22) v *= 1e22;
+    return v * kPow[k];
+  }
+  for (k = -k; k > 22; k -= 22) v /= 1e22;
+  return v / kPow[k];
+}
+
 /// Appends a number formatted like printf's "%g" (6 significant digits, trailing zeros
 /// stripped, exponent form below 1e-4 and from 1e6). Hand-written so that no libc formatter
-/// (which may allocate on newlib) is needed.
+/// (which may allocate on newlib) is needed, and without libm's pow and log10, whose tables
+/// would cost a microcontroller image about 10 KB of flash for a message that is only ever
+/// formatted when a configuration is wrong.
 GUST_COLD inline std::size_t append_number(char* buf, std::size_t len, std::size_t cap, double v) noexcept {
   if (std::isnan(v)) return append(buf, len, cap, "nan");
   if (v < 0.0 || (v == 0.0 && std::signbit(v))) {
@@ -41,11 +57,14 @@ GUST_COLD inline std::size_t append_number(char* buf, std::size_t len, std::size
   }
   if (std::isinf(v)) return append(buf, len, cap, "inf");
   if (v == 0.0) return append(buf, len, cap, "0");
-  int e = static_cast<int>(std::floor(std::log10(v)));
-  // Six significant digits as an integer d in [1e5, 1e6); the scaling is split in two so
-  // that neither factor overflows at the ends of the double range.
-  const int shift = 5 - e;
-  const double scaled = v * std::pow(10.0, shift / 2) * std::pow(10.0, shift - shift / 2);
+  // Decimal exponent e = floor(log10 v): from the binary exponent (v = m 2^b, m ∈ [0.5, 1), so
+  // log10 v ∈ [(b − 1) log10 2, b log10 2)), an estimate at most one too small, corrected on
+  // the scaled value. Six significant digits as an integer d in [1e5, 1e6).
+  int b = 0;
+  (void)std::frexp(v, &b);
+  int e = static_cast<int>(std::floor((b - 1) * 0.30102999566398120));
+  double scaled = scale_by_power_of_ten(v, 5 - e);
+  if (scaled >= 1e6) scaled = scale_by_power_of_ten(v, 5 - ++e);
   long long d = std::llround(scaled);
   if (d >= 1000000) {
     d = (d + 5) / 10;
