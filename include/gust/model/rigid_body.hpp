@@ -184,11 +184,6 @@ class RigidBody {
     return unpack(rk4_step(f, pack(s), dt, &project));
   }
 
-  /// One forward-Euler step of the Euler-angle form (the EKF's, less its ½dt² v̇ position term).
-  Vec12 step_euler_form_forward_euler(const Vec12& x, const Wrench<Scalar>& w, Scalar dt) const {
-    return x + dt * euler_derivative(x, w);
-  }
-
   static RigidBodyVector<Scalar> pack(const RigidBodyState<Scalar>& s) {
     RigidBodyVector<Scalar> v;
     seg(v, rb_quat_idx::pos) = s.p_W;
