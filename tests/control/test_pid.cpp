@@ -494,7 +494,7 @@ TEST_CASE("PID large-error modifications: integration band and approach-speed ca
   FixedReference ref;
   ref.r.p_W = V(3.0, -0.05, 1.5);  // far in x and z, within the band in y
   gust::AttitudeThrustSetpoint<double> sp;
-  Pid::Config c;  // defaults: band (0.1, 0.1, 0.2) m
+  Pid::Config c;  // default bands: 0.1 m on every axis
   c.ki = V(1.0, 1.0, 1.0);
   c.max_approach_speed = V(0.5, 0.5, 0.5);  // keeps this demand inside the tilt/thrust limits
   Pid pid(c);
@@ -506,9 +506,9 @@ TEST_CASE("PID large-error modifications: integration band and approach-speed ca
   CHECK(t.integrated[0]);
   CHECK(t.integrated[1]);
   CHECK(t.integrated[2]);
-  CHECK(pid.integral().x() == Approx(0.1 * dt));
+  CHECK(pid.integral().x() == Approx(c.integration_band.x() * dt));
   CHECK(pid.integral().y() == Approx(-0.05 * dt));
-  CHECK(pid.integral().z() == Approx(0.2 * dt));
+  CHECK(pid.integral().z() == Approx(c.integration_band.z() * dt));
   // Closing in faster than k_p/k_d·band (a set-point step), the far axes do not integrate.
   Pid closing(c);
   closing.compute(input(V::Zero(), V(1.0, 0.0, 1.0), &ref, dt), &sp);

@@ -1,9 +1,12 @@
 // Closed-loop checks of the PID baseline (issue 5) in the simulator: the 1 m step responses the
 // default tuning was chosen on, the ground-effect crossing and the 3 m/s gust landing with and
-// without disturbance feed-forward. Compensation here is fed by the simulator's oracle (the
-// true disturbance), the upper bound of what an estimator can deliver; the estimator-fed
-// variants live with the estimators.
+// without disturbance feed-forward, and the landings' land-mode reference. Compensation here is
+// fed by the simulator's oracle (the true disturbance), the upper bound of what an estimator can
+// deliver; the estimator-fed variants live with the estimators.
 #include <catch2/catch.hpp>
+
+#include <memory>
+#include <vector>
 
 #include "gust/control/pid.hpp"
 #include "gust/sim/metrics.hpp"
@@ -93,5 +96,68 @@ TEST_CASE("PID landing through the 3 m/s gust: compensation reduces the horizont
     const auto [tilt, thrust] = max_tilt_thrust(*r);
     CHECK(tilt <= gust::AccelerationToAttitude<double>::Config{}.max_tilt + 1e-9);
     CHECK(std::isfinite(thrust));
+  }
+}
+
+TEST_CASE("landing reference: the path's guidance, then a timed land-mode descent to the path's end",
+          "[sim][guidance]") {
+  using gust::sim::LandingReference;
+  using gust::sim::PathReference;
+  const Eigen::Vector3d start(0.3, -0.2, 2.0), end(0.3, -0.2, -0.5);
+  const double speed = 0.4, z_handover = 0.5;
+  LandingReference land(std::make_unique<PathReference>(std::vector<Eigen::Vector3d>{start, end}, speed, 0.0),
+                        z_handover, speed, end.z());
+  PathReference path(std::vector<Eigen::Vector3d>{start, end}, speed, 0.0);
+  land.reset();
+  path.reset();
+  gust::RigidBodyState<double> m;
+  m.p_W = Eigen::Vector3d(0.35, -0.2, 1.2);  // 5 cm off the path, above the handover
+  REQUIRE(gust::is_ok(land.update(1.0, m)));
+  REQUIRE(gust::is_ok(path.update(1.0, m)));
+  CHECK_FALSE(land.landing());
+  for (double tau : {0.0, 0.5, 2.0}) {
+    const auto a = land.source().reference_at(tau), b = path.source().reference_at(tau);
+    CHECK((a.p_W - b.p_W).norm() == 0.0);
+    CHECK((a.v_W - b.v_W).norm() == 0.0);
+  }
+  // Below the handover height: from the path's reference there, down in time at the speed,
+  // whatever the vehicle does (here it stays put, as on a ground-effect cushion).
+  m.p_W.z() = 0.49;
+  REQUIRE(gust::is_ok(land.update(2.0, m)));
+  REQUIRE(gust::is_ok(path.update(2.0, m)));
+  REQUIRE(land.landing());
+  const double z0 = land.source().reference_at(0.0).p_W.z();
+  CHECK(z0 == path.source().reference_at(0.0).p_W.z());  // the path's point then
+  for (double t : {2.5, 3.0, 4.0}) {
+    REQUIRE(gust::is_ok(land.update(t, m)));
+    const auto r = land.source().reference_at(0.25);
+    CHECK(r.p_W.z() == Approx(z0 - speed * (t - 2.0 + 0.25)).margin(1e-12));
+    CHECK(r.v_W.z() == Approx(-speed));
+    CHECK(r.p_W.head<2>().isApprox(start.head<2>()));  // horizontally still the path's point
+    CHECK(r.v_W.head<2>().norm() == 0.0);
+    CHECK(r.tangent_W.isApprox(-Eigen::Vector3d::UnitZ()));
+  }
+  // It bottoms out at the path's end and holds there.
+  REQUIRE(gust::is_ok(land.update(20.0, m)));
+  const auto r = land.source().reference_at(1.0);
+  CHECK(r.p_W.z() == end.z());
+  CHECK(r.v_W.norm() == 0.0);
+  // reset() starts over on the path.
+  land.reset();
+  m.p_W.z() = 1.5;
+  REQUIRE(gust::is_ok(land.update(0.5, m)));
+  CHECK_FALSE(land.landing());
+}
+
+TEST_CASE("PID landings with the floor's ground effect reach the floor, without and with compensation",
+          "[sim][pid][closed_loop]") {
+  for (double speed : {0.0, 10.0}) {
+    const auto s = gust::sim::gust_landing_scenario(speed);
+    for (bool comp : {false, true}) {
+      const auto r = fly(s, comp);
+      INFO(speed << " m/s, compensation " << comp << ": touchdown at " << r.touchdown_speed << " m/s");
+      CHECK(r.trace.back().on_ground);
+      CHECK(r.touchdown_speed < 0.6);
+    }
   }
 }

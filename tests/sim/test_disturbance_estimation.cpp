@@ -170,13 +170,9 @@ TEST_CASE("ground effect over the table (paper §V-E): PID overshoot, integrator
   // "within 2.5 cm of the position reference at all times" with compensation.
   CHECK(std::max(-z1.first, z1.second) <= 0.025);
   // After the far edge the integral charged over the table pulls the vehicle below the
-  // reference. Its size is bounded by the fixed tuning, not by the ground effect: the integral's
-  // acceleration k_i ∫e dt grows at most at k_i · 10 cm over the ≈ 4 s crossing, and leaves an
-  // offset of that over k_p: 2 · 0.1 · 4 / 24 = 3.3 cm. The paper's ≈ 10 cm needs k_i at least three times
-  // the fixed tuning's (docs/results.md, "Ground effect"). So the band is
-  // [1, 3.3] cm: present well above the sensor noise, at most the integrator's bound.
-  CHECK(-z0_after.first >= 0.01);
-  CHECK(-z0_after.first <= 2.0 * 0.1 * 4.0 / 24.0);
+  // reference: the paper's "around 10 cm", read as [7.5, 12.5] cm.
+  CHECK(-z0_after.first >= 0.075);
+  CHECK(-z0_after.first <= 0.125);
   // ... and it is the integrator's: without it the vehicle does not go below the reference
   // after the edge.
   CHECK(-zp.first < 0.3 * -z0_after.first);

@@ -47,9 +47,13 @@ class PidPositionController final : public PositionController<Scalar> {
   struct Config {
     Vec3<Scalar> kp = Vec3<Scalar>(Scalar(8.0), Scalar(8.0), Scalar(24.0));    ///< [1/s²]
     Vec3<Scalar> kd = Vec3<Scalar>(Scalar(5.0), Scalar(5.0), Scalar(8.0));     ///< [1/s]
-    Vec3<Scalar> ki = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(2.0));     ///< [1/s³]
-    /// Max |k_i ∫e| per axis [m/s²] (≈ 0.2 g sideways, 0.3 g vertically).
-    Vec3<Scalar> integral_limit = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(3.0));
+    /// Vertically, k_i places the third pole with the PD's: s³ + k_d s² + k_p s + k_i =
+    /// (s + 4)(s² + 4s + 8), a real pole at −4 s⁻¹ and a pair at ζ = 1/√2, so the integrator
+    /// takes up a vertical force (ground effect, a payload) within about a second, as the
+    /// paper's table flight shows (docs/control.md, "Tunings").
+    Vec3<Scalar> ki = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(32.0));    ///< [1/s³]
+    /// Max |k_i ∫e| per axis [m/s²] (≈ 0.2 g sideways, 0.4 g vertically).
+    Vec3<Scalar> integral_limit = Vec3<Scalar>(Scalar(2.0), Scalar(2.0), Scalar(4.0));
     /// Position-error saturation for large set-point changes: the P term uses e_p,i clamped to
     /// ±max_approach_speed_i · k_d,i / k_p,i, so that k_p e_p + k_d e_v = k_d (v_ref + (k_p/k_d) e_p
     /// − v) asks for an approach speed of at most max_approach_speed_i (PX4's cascaded position →
@@ -64,7 +68,7 @@ class PidPositionController final : public PositionController<Scalar> {
     /// at the band's edge). Large set-point changes then do not charge the integrator, so a
     /// stronger k_i no longer costs step-response overshoot, and a steady offset beyond the
     /// band is still removed.
-    Vec3<Scalar> integration_band = Vec3<Scalar>(Scalar(0.1), Scalar(0.1), Scalar(0.2));  ///< [m]
+    Vec3<Scalar> integration_band = Vec3<Scalar>(Scalar(0.1), Scalar(0.1), Scalar(0.1));  ///< [m]
     bool disturbance_feedforward = true;   ///< subtract f̂_ext/m when the estimate is valid
     bool acceleration_feedforward = true;  ///< add the reference acceleration a_ref
     Scalar max_dt = Scalar(0.1);           ///< larger (or negative, NaN) dt: no integration, kInvalidDt

@@ -95,11 +95,11 @@ class GroundEffect final : public Disturbance {
     /// Add the multirotor terms (neighbouring rotors, body) to the isolated-rotor formula.
     bool multirotor = true;
     /// Sanchez-Cuevas et al.'s empirical body coefficient K_b. It lumps the fuselage's shape and
-    /// size, so it belongs to one airframe; calibrated once for the paper's vehicle: a round value
-    /// inside the range in which the uncompensated PID of docs/control.md, crossing the table of
+    /// size, so it belongs to one airframe; calibrated once for the paper's vehicle: the middle
+    /// of the range in which the uncompensated PID of docs/control.md, crossing the table of
     /// ground_effect_scenario, overshoots by the paper's 5–10 cm and the EKF-compensated one
     /// stays within the paper's 2.5 cm (docs/simulator.md, "Ground effect", has the calibration).
-    double body_coefficient = 1.0;
+    double body_coefficient = 2.45;
     /// Floor of the model's denominator: the image sums grow without bound as z → 0, where the
     /// vehicle sits on the surface anyway; the floor caps the thrust ratio at 1 / floor.
     double min_denominator = 0.25;

@@ -32,12 +32,14 @@ inline constexpr double kRotorClearance = 0.08;    ///< rotor plane above the ta
 inline constexpr double kGroundEffectSpeed = 0.3;  ///< [m/s] (paper)
 inline constexpr double kLandingStart = 2.5;       ///< [m]
 inline constexpr double kLandingSpeed = 0.4;       ///< descent speed [m/s]
-/// The landing path ends this far below the landed CoM height, so its reference descends at the
-/// constant landing speed until touchdown, like an autopilot's land mode (PX4 MPC_LAND_SPEED)
-/// until its land detector trips. Ending at the landed height instead would put the guidance's
-/// arrival slow-down just above the floor, where the floor's ground effect can stall an
-/// uncompensated vehicle a few millimetres up.
+/// The landing path ends this far below the landed CoM height, so that the guidance's arrival
+/// slow-down is never reached above the floor; below kLandingHandover the descent is flown in
+/// time (LandingReference) and bottoms out at the path's end.
 inline constexpr double kLandingUndershoot = 1.0;  ///< [m]
+/// Height of the CoM above its landed height at which a landing leaves the path for the
+/// timed land-mode descent (LandingReference): above the floor's ground effect (≈ 6 % of the
+/// thrust there with the rotor plane 0.33 m up) and below the fan's stream.
+inline constexpr double kLandingHandover = 0.25;  ///< [m]
 inline constexpr double kJetHeight = 1.25;         ///< fan axis height [m]
 /// The fan: outlet diameter and distance of its outlet upstream of the landing spot, calibrated
 /// once so that the uncompensated PID lands with the paper's 17 cm at 10 m/s (docs/simulator.md,
@@ -108,6 +110,55 @@ inline Scenario<4> ground_effect_scenario(const StateSensorParams& sensor = Stat
   return s;
 }
 
+/// The last part of a landing as an autopilot's land mode flies it (PX4: a descent at
+/// MPC_LAND_SPEED, velocity-controlled, until the land detector trips). Above `z_handover` the
+/// path's guidance leads, as for the rest of the flight. Below it, the vertical reference moves
+/// down in time at the descent speed from where the path's reference was, and stops at the path's
+/// end. A path-following reference is the closest path point, so it waits for the vehicle; that
+/// is what the guidance is for in a disturbance, but near the floor the ground effect's cushion
+/// can then hold an uncompensated vehicle centimetres up for as long as the controller's
+/// integrator needs (the MPC has none) — a timed reference keeps asking for the descent, and the
+/// controller's error grows until it pushes through the cushion. Horizontally nothing changes:
+/// the reference stays the path's closest point, with its tangent (the MPC's cross-track row).
+class LandingReference final : public ReferenceProvider, public ReferenceSource<double> {
+ public:
+  LandingReference(std::unique_ptr<PathReference> path, double z_handover, double speed, double z_bottom)
+      : path_(std::move(path)), z_handover_(z_handover), speed_(speed), z_bottom_(z_bottom) {}
+  void reset() override {
+    path_->reset();
+    landing_ = false;
+  }
+  Status update(double t, const RigidBodyState<double>& measured) override {
+    const Status st = path_->update(t, measured);
+    t_ = t;
+    if (!landing_ && measured.p_W.z() <= z_handover_) {
+      landing_ = true;
+      t0_ = t;
+      z0_ = path_->source().reference_at(0.0).p_W.z();
+    }
+    return st;
+  }
+  const ReferenceSource<double>& source() const override {
+    return landing_ ? static_cast<const ReferenceSource<double>&>(*this) : path_->source();
+  }
+  PositionReference<double> reference_at(double tau) const noexcept override {
+    PositionReference<double> r = path_->source().reference_at(0.0);
+    const double z = z0_ - speed_ * (t_ - t0_ + (tau > 0.0 ? tau : 0.0));
+    r.p_W.z() = z > z_bottom_ ? z : z_bottom_;
+    r.v_W.setZero();
+    r.a_W.setZero();
+    if (z > z_bottom_) r.v_W.z() = -speed_;
+    return r;
+  }
+  bool landing() const noexcept { return landing_; }
+
+ private:
+  std::unique_ptr<PathReference> path_;
+  double z_handover_, speed_, z_bottom_;
+  bool landing_ = false;
+  double t_ = 0.0, t0_ = 0.0, z0_ = 0.0;
+};
+
 /// (c) Vertical landing through the jet of a fan blowing along +x at `wind_speed` (3, 10, 12 m/s).
 inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorParams& sensor = StateSensorParams::mocap()) {
   namespace g = scenario_geometry;
@@ -132,9 +183,12 @@ inline Scenario<4> gust_landing_scenario(double wind_speed, const StateSensorPar
     sim.add_disturbance(std::make_unique<AerodynamicDrag>(AerodynamicDrag::Params{}, FanJet(jp)));
     sim.add_disturbance(std::make_unique<GroundEffect>(std::initializer_list<Surface>{Surface::floor(0.0)}));
   };
-  // Hover 2 s at the start, then follow the vertical path down.
-  s.reference = [start, end] {
-    return std::make_unique<PathReference>(std::vector<Eigen::Vector3d>{start, end}, g::kLandingSpeed, 2.0);
+  // Hover 2 s at the start, then follow the vertical path down; the last kLandingHandover in
+  // land mode.
+  s.reference = [start, end, z_land] {
+    return std::make_unique<LandingReference>(
+        std::make_unique<PathReference>(std::vector<Eigen::Vector3d>{start, end}, g::kLandingSpeed, 2.0),
+        z_land + g::kLandingHandover, g::kLandingSpeed, end.z());
   };
   return s;
 }
