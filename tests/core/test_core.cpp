@@ -1,6 +1,7 @@
 // Tests of gust/core: status names, named index slices, validation messages, assert handler.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -138,6 +139,42 @@ TEST_CASE("finite checks", "[core]") {
   REQUIRE_FALSE(gust::all_finite(a));
   REQUIRE(gust::clamp(5.0, 0.0, 1.0) == 1.0);
   REQUIRE(gust::gravity_W<float>().z() == Approx(-9.81f));
+}
+
+// normalize_in_place, normalized and divided exist because Eigen's float packet division is a
+// 16-bit reciprocal estimate on 32-bit ARM NEON (types.hpp): there, Eigen's own normalize()
+// leaves a float quaternion off-unit by up to 1.5e-5. This case fails on such a target when
+// they fall back to it, and holds everywhere at float's rounding (tests/qemu/run.sh runs it).
+TEMPLATE_TEST_CASE("normalisation and vector division are exact to rounding on every target", "[core]", float,
+                   double) {
+  using T = TestType;
+  const double eps = std::numeric_limits<T>::epsilon();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), e(-6.0, 6.0);
+  double worst_norm = 0, worst_div = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const double scale = std::pow(10.0, e(rng));
+    const Eigen::Vector4d vd(u(rng) * scale, u(rng) * scale, u(rng) * scale, u(rng) * scale);
+    gust::Quat<T> q(vd.cast<T>()(3), vd.cast<T>()(0), vd.cast<T>()(1), vd.cast<T>()(2));
+    gust::normalize_in_place(q);
+    worst_norm = std::max(worst_norm, std::abs(q.coeffs().template cast<double>().norm() - 1.0));
+    const gust::Vec3<T> n = gust::normalized(gust::Vec3<T>(vd.head<3>().cast<T>()));
+    worst_norm = std::max(worst_norm, std::abs(n.template cast<double>().norm() - 1.0));
+    const T s = static_cast<T>(0.5 + std::abs(u(rng)) * scale);
+    const gust::Vec4<T> v = vd.cast<T>();
+    const gust::Vec4<T> d = gust::divided(v, s);
+    for (int k = 0; k < 4; ++k) {
+      const double exact = static_cast<double>(v(k)) / static_cast<double>(s);
+      if (exact != 0.0) worst_div = std::max(worst_div, std::abs(static_cast<double>(d(k)) / exact - 1.0));
+    }
+  }
+  INFO("worst |norm - 1| " << worst_norm << ", worst relative quotient error " << worst_div << " (eps " << eps << ")");
+  CHECK(worst_norm <= 4 * eps);
+  CHECK(worst_div <= 2 * eps);
+  // A zero vector is left as it is (as Eigen's normalize() leaves it), not turned into NaN.
+  gust::Vec3<T> z = gust::Vec3<T>::Zero();
+  gust::normalize_in_place(z);
+  CHECK(z.isZero(0));
 }
 
 TEST_CASE("validation messages format numbers like printf %g without a heap", "[core]") {

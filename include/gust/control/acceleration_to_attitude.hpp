@@ -71,18 +71,18 @@ Quat<Scalar> attitude_from_thrust_direction(const Vec3<Scalar>& z_B_W, Scalar ya
   const Scalar n = x_B.norm();
   // Below ~√ε the cross product has lost half its digits; the x_C branch is then exact to O(n).
   if (n > Scalar(16) * std::sqrt(std::numeric_limits<Scalar>::epsilon())) {
-    x_B /= n;
+    divide_in_place(x_B, n);
   } else {
     const Vec3<Scalar> x_C(c, s, Scalar(0));
     x_B = x_C - x_C.dot(z_B_W) * z_B_W;
-    x_B.normalize();
+    normalize_in_place(x_B);
   }
   Mat3<Scalar> R;
   R.col(0) = x_B;
   R.col(1) = z_B_W.cross(x_B);
   R.col(2) = z_B_W;
   Quat<Scalar> q(R);
-  q.normalize();
+  normalize_in_place(q);
   return q;
 }
 

@@ -48,7 +48,7 @@ struct DisturbanceUkfTraits {
       if (mask_has(z.mask, 3 * dist_meas::kVelocity + i)) v(i) = z.v_W(i);
       if (mask_has(z.mask, 3 * dist_meas::kRate + i)) w(i) = z.omega_B(i);
     }
-    return Model::pack(p, v, q.normalized(), w, Vec3<Scalar>::Zero(), Vec3<Scalar>::Zero());
+    return Model::pack(p, v, normalized(q), w, Vec3<Scalar>::Zero(), Vec3<Scalar>::Zero());
   }
 };
 }  // namespace detail

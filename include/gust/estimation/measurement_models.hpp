@@ -114,7 +114,7 @@ struct QuaternionAttitudeMeasurement : detail::AxisSelection<Scalar, TangentStar
   Vec3<Scalar> innovation(const State& x, const Quat<Scalar>& z) const {
     Quat<Scalar> q;
     q.coeffs() = x.template segment<4>(StoredStart);
-    return boxminus(z.normalized(), q);
+    return boxminus(normalized(z), q);
   }
   Status check(const Quat<Scalar>& z, MeasurementMask mask) const {
     if ((mask & 0x7u) == 0u) return Status::kOk;

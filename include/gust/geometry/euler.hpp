@@ -71,7 +71,7 @@ Quat<typename Derived::Scalar> quaternion_from_euler(const Eigen::MatrixBase<Der
 
 template <typename Scalar>
 Vec3<Scalar> euler_from_quaternion(const Quat<Scalar>& q_W_B) {
-  return euler_from_rotation(q_W_B.normalized().toRotationMatrix());
+  return euler_from_rotation(normalized(q_W_B).toRotationMatrix());
 }
 
 /// W(φ, θ) with ė = W ω_B: Euler-angle rates from body rates (singular at cos θ = 0).

@@ -98,7 +98,7 @@ Vec3<Scalar> chart_from_quaternion(const Quat<Scalar>& q) {
 template <typename Scalar, typename Derived>
 Quat<Scalar> boxplus(const Quat<Scalar>& q, const Eigen::MatrixBase<Derived>& delta) {
   Quat<Scalar> r = q * quaternion_from_chart(delta);
-  r.normalize();
+  normalize_in_place(r);
   return r;
 }
 

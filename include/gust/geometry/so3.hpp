@@ -159,7 +159,7 @@ template <typename Scalar, typename Derived>
 GUST_ALWAYS_INLINE Quat<Scalar> integrate_body_rate(const Quat<Scalar>& q_W_B, const Eigen::MatrixBase<Derived>& omega_B,
                                  Scalar dt) {
   Quat<Scalar> q = q_W_B * quaternion_exp(Vec3<Scalar>(omega_B * dt));
-  q.normalize();
+  normalize_in_place(q);
   return q;
 }
 

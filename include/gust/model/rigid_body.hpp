@@ -127,7 +127,7 @@ class RigidBody {
     const Vec3<Scalar> omega = seg(x, rb_idx::rate);
     EulerJacobianBlocks b;
     b.vel_att = jacobian_rotated_vector_euler(t, Vec3<Scalar>(Scalar(0), Scalar(0), thrust));
-    b.vel_att /= params_.mass;
+    divide_in_place(b.vel_att, params_.mass);
     b.att_att = jacobian_euler_rates_euler(t, omega);
     b.att_rate = euler_rates_from_body_rates_matrix(t);
     const Vec3<Scalar> h = params_.inertia * omega;
@@ -171,7 +171,7 @@ class RigidBody {
     RigidBodyVector<Scalar> d;
     seg(d, rb_quat_idx::pos) = s.v_W;
     seg(d, rb_quat_idx::vel) =
-        (s.q_W_B * Vec3<Scalar>(Scalar(0), Scalar(0), w.thrust) + w.f_ext_W) / params_.mass + gravity_W<Scalar>();
+        divided(s.q_W_B * Vec3<Scalar>(Scalar(0), Scalar(0), w.thrust) + w.f_ext_W, params_.mass) + gravity_W<Scalar>();
     seg(d, rb_quat_idx::quat) = gust::quaternion_derivative(s.q_W_B, s.omega_B);
     seg(d, rb_quat_idx::rate) = angular_acceleration(s.omega_B, w.eta_prop_B + w.eta_ext_B);
     return d;
@@ -203,7 +203,8 @@ class RigidBody {
   /// Projection onto the state manifold: renormalises the quaternion block.
   static RigidBodyVector<Scalar> project(const RigidBodyVector<Scalar>& v) {
     RigidBodyVector<Scalar> r = v;
-    seg(r, rb_quat_idx::quat).normalize();
+    auto q = seg(r, rb_quat_idx::quat);
+    normalize_in_place(q);
     return r;
   }
 

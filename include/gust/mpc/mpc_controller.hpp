@@ -170,7 +170,7 @@ class MpcController final : public PositionController<Scalar> {
     if (!(n2 > r * r)) return;  // within the radius (or NaN, which the data check reports)
     // The norm without overflow: e's largest entry factored out.
     const Scalar m = e.cwiseAbs().maxCoeff();
-    const Scalar n = m * (e / m).norm();
+    const Scalar n = m * divided(e, m).norm();
     *p_ref = p + e * (r / n);
   }
 
@@ -213,7 +213,7 @@ class MpcController final : public PositionController<Scalar> {
     }
     last_t_ = in.t;
     has_t_ = std::isfinite(in.t);
-    data.a_ext = use_force ? Vec3<Scalar>(d.force_W / ocp.mass) : Vec3<Scalar>::Zero();
+    data.a_ext = use_force ? Vec3<Scalar>(divided(d.force_W, ocp.mass)) : Vec3<Scalar>::Zero();
     const Scalar psi = x0(state_idx::kYaw);
     for (int k = 0; k <= ocp.N; ++k) {
       PositionReference<Scalar> r = k == 0 ? ref0 : in.reference->reference_at(Scalar(k) * ocp.Ts);

@@ -58,7 +58,7 @@ CrossTrackRows<Scalar> cross_track_rows(const Vec3<Scalar>& tangent, const Vec3<
   CrossTrackRows<Scalar> r;
   const Scalar n = tangent.norm();
   Vec3<Scalar> t = Vec3<Scalar>::Zero();
-  if (std::isfinite(n) && n > Scalar(1e-6)) t = tangent / n;
+  if (std::isfinite(n) && n > Scalar(1e-6)) t = divided(tangent, n);
   const Mat3<Scalar> M = Mat3<Scalar>::Identity() - t * t.transpose();
   r.C = M.template topRows<2>();
   const Vec<Scalar, 2> c = r.C * p_ref;

@@ -37,7 +37,7 @@ inline void PathGuidance<Scalar, MaxWaypoints>::build_geometry(const Vec3<Scalar
   for (int i = 0; i + 1 < n_wp_; ++i) {
     const Vec3<Scalar>& a = wp_[static_cast<std::size_t>(i)];
     const Vec3<Scalar>& b = wp_[static_cast<std::size_t>(i + 1)];
-    const Vec3<Scalar> d_in = (b - a).normalized();
+    const Vec3<Scalar> d_in = normalized(b - a);
     // Corner at b (if b is interior).
     Scalar t_cut = Scalar(0);
     Primitive arc;
@@ -45,7 +45,7 @@ inline void PathGuidance<Scalar, MaxWaypoints>::build_geometry(const Vec3<Scalar
     Scalar corner_limit = inf;
     if (i + 2 < n_wp_) {
       const Vec3<Scalar>& c = wp_[static_cast<std::size_t>(i + 2)];
-      const Vec3<Scalar> d_out = (c - b).normalized();
+      const Vec3<Scalar> d_out = normalized(c - b);
       const Scalar cos_a = clamp(d_in.dot(d_out), Scalar(-1), Scalar(1));
       const Scalar sin_a = d_in.cross(d_out).norm();
       const Scalar alpha = std::atan2(sin_a, cos_a);  // turn angle in [0, π]
