@@ -166,9 +166,10 @@ struct DisturbanceEkfModel {
       for (int r = 0; r < N; ++r) Zp[r] += half_dt * Zv[r];
     }
     // W = G Z on the rows [p v e w], lower triangle: W(:, j) = G Z(:, j) by 3-row blocks.
-    Mat<Scalar, 12, 12> W;
+    PackedW W;
     for (int j = 0; j < 12; ++j) {
       const Scalar* z = Z.data() + j * N;
+      Scalar* wj = W.column(j);
       Scalar zw[3];
       for (int k = 0; k < 3; ++k) {
         zw[k] = z[w + k];
@@ -188,7 +189,7 @@ struct DisturbanceEkfModel {
             s = ((G[3](a, 0) * zw[0] + G[3](a, 1) * zw[1]) + G[3](a, 2) * zw[2]) +
                 ((G[4](a, 0) * z[t] + G[4](a, 1) * z[t + 1]) + G[4](a, 2) * z[t + 2]);
           }
-          W(3 * b + a, j) = s;
+          wj[3 * b + a] = s;
         }
     }
     // G's position rows beyond plain Euler, ½dt G_v·: (G Z)_p += ½dt (G Z)_v (lower triangle:
@@ -236,8 +237,19 @@ struct DisturbanceEkfModel {
 
  private:
   // Lower triangle of P + Z + Zᵀ + W (Z and W have the 12 columns [p v e w]).
+  // W's lower triangle by 3-row blocks: column j holds rows [3⌊j/3⌋, 12), packed (90 entries, not
+  // 144): W is the largest temporary of predict_covariance(), whose frame sets a
+  // microcontroller's worst stack (docs/benchmarks.md, Cortex-M7).
+  struct PackedW {
+    static constexpr int kOffset[12] = {0, 12, 24, 36, 45, 54, 63, 69, 75, 81, 84, 87};
+    Scalar v[90];
+    /// Column j, indexed by the row i (valid for i ≥ 3⌊j/3⌋).
+    Scalar* column(int j) noexcept { return v + kOffset[j] - 3 * (j / 3); }
+    Scalar& operator()(int i, int j) noexcept { return v[kOffset[j] + i - 3 * (j / 3)]; }
+    Scalar operator()(int i, int j) const noexcept { return v[kOffset[j] + i - 3 * (j / 3)]; }
+  };
   static void assemble_lower(const Covariance& P, const Mat<Scalar, kStateDim, 12>& Z,
-                             const Mat<Scalar, 12, 12>& W, Covariance& out) {
+                             const PackedW& W, Covariance& out) {
     GUST_UNROLL
     for (int j = 0; j < 12; ++j) {
       for (int i = j; i < kStateDim; ++i) out(i, j) = P(i, j) + Z(i, j);
