@@ -216,7 +216,7 @@ class Ukf : public detail::FilterCore<Ukf<Model>, Model,
     Covariance& Pn = P_[1 - cur_];
     Pn.setZero();
     lower_rank_update(Pn, D_, 2 * N, w_.other);
-    lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, w_.cov0);
+    lower_rank_update(Pn, dbar, 1, w_.cov0);  // (a Tangent is the N × 1 matrix: no copy)
     return Status::kOk;
   }
 
@@ -250,8 +250,11 @@ class Ukf : public detail::FilterCore<Ukf<Model>, Model,
       mirror_lower(C);
       const State Y0 = model_.transition(x_, u, dt);
       if (!gust::all_finite(Y0)) return Status::kNanDetected;
+      // Every entry of delta is written: the j leading nonlinear coordinates are zero (L is
+      // lower triangular), so no full zeroing per sigma point (a memset call on ARM).
+      Tangent delta;
       for (int j = 0; j < kNl; ++j) {
-        Tangent delta = Tangent::Zero();
+        for (int a = 0; a < j; ++a) delta(kOrder[a]) = Scalar(0);
         for (int a = j; a < kNl; ++a) delta(kOrder[a]) = w_.gamma * L(a, j);
         for (int c = 0; c < kLin; ++c) delta(kOrder[kNl + c]) = w_.gamma * Mt(j, c);
         Dn_.col(2 * j) = Traits::minus(model_, model_.transition(Traits::plus(model_, x_, delta), u, dt), Y0);
@@ -266,7 +269,7 @@ class Ukf : public detail::FilterCore<Ukf<Model>, Model,
       model_.propagate_linear_covariance(C, u, dt, Pn);
       lower_rank_update(Pn, Dn_, 2 * kNl, w_.other);
       const Scalar wd = w_.cov0 + Scalar(2 * kLin) * w_.other;
-      lower_rank_update(Pn, Mat<Scalar, N, 1>(dbar), 1, wd);
+      lower_rank_update(Pn, dbar, 1, wd);
       return Status::kOk;
     } else {
       (void)u;
