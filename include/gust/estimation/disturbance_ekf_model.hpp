@@ -236,7 +236,6 @@ struct DisturbanceEkfModel {
   }
 
  private:
-  // Lower triangle of P + Z + Zᵀ + W (Z and W have the 12 columns [p v e w]).
   // W's lower triangle by 3-row blocks: column j holds rows [3⌊j/3⌋, 12), packed (90 entries, not
   // 144): W is the largest temporary of predict_covariance(), whose frame sets a
   // microcontroller's worst stack (docs/benchmarks.md, Cortex-M7).
@@ -248,6 +247,7 @@ struct DisturbanceEkfModel {
     Scalar& operator()(int i, int j) noexcept { return v[kOffset[j] + i - 3 * (j / 3)]; }
     Scalar operator()(int i, int j) const noexcept { return v[kOffset[j] + i - 3 * (j / 3)]; }
   };
+  // Lower triangle of P + Z + Zᵀ + W (Z and W have the 12 columns [p v e w]).
   static void assemble_lower(const Covariance& P, const Mat<Scalar, kStateDim, 12>& Z,
                              const PackedW& W, Covariance& out) {
     GUST_UNROLL
