@@ -19,8 +19,9 @@
 #endif
 
 // A small function on a hot path whose inlining the compiler's size heuristics drop when its
-// caller grows a little (the UKF transition's quaternion step, called once per sigma point):
-// the call and the lost scheduling across it cost more than the function's body.
+// caller grows a little (the UKF transition's quaternion step, called once per sigma point; the
+// normalisation and division helpers of core/types.hpp): the call and the lost scheduling
+// across it cost more than the function's body.
 #if defined(__GNUC__) || defined(__clang__)
 #define GUST_ALWAYS_INLINE __attribute__((always_inline)) inline
 #else

@@ -121,6 +121,8 @@ GUST_ALWAYS_INLINE typename Derived::PlainObject normalized(const Eigen::MatrixB
     return v.normalized();
   }
 }
+// Spelled out rather than as Quat(normalized(q.coeffs())), which is the same arithmetic but
+// cost the armv7 EKF step 1.2 % through code layout (its front end's Euler conversion).
 template <typename Scalar>
 GUST_ALWAYS_INLINE Quat<Scalar> normalized(const Quat<Scalar>& q) noexcept {
   if constexpr (kInexactPacketDivision<Scalar>) {

@@ -156,8 +156,8 @@ Vec4<Scalar> quaternion_derivative(const Quat<Scalar>& q_W_B,
 /// Exact propagation for a constant body rate over dt: q ⊗ exp(ω dt). This is the discrete
 /// quaternion propagation of Crassidis & Markley 2003, eq. (24), in product form.
 template <typename Scalar, typename Derived>
-GUST_ALWAYS_INLINE Quat<Scalar> integrate_body_rate(const Quat<Scalar>& q_W_B, const Eigen::MatrixBase<Derived>& omega_B,
-                                 Scalar dt) {
+GUST_ALWAYS_INLINE Quat<Scalar> integrate_body_rate(const Quat<Scalar>& q_W_B,
+                                                    const Eigen::MatrixBase<Derived>& omega_B, Scalar dt) {
   Quat<Scalar> q = q_W_B * quaternion_exp(Vec3<Scalar>(omega_B * dt));
   normalize_in_place(q);
   return q;
